@@ -1,0 +1,183 @@
+"""Aerodynamics nonlinear in height and angle of attack (Eq. 5), built from Table 1.
+
+Construction (see ``docs/model.md`` for the reasoning):
+
+* Height enters through ``s = 1/(1 + h/c)``, which maps ``h/c`` in ``[0, inf]`` onto
+  ``[1, 0]``. Each Table 1 row is interpolated in ``s`` by a shape-preserving PCHIP;
+  the height derivatives are interpolated as ``C_Xh / s**2`` so that they vanish
+  like ``(c/h)**2`` far from the ground and the trim curve below converges.
+  Below the lowest column (``h/c = 0.084``) every row continues linearly (C1).
+* The reference trim curve ``(alpha_t(h), eta_t(h))`` keeps ``c_L = C_L0`` and
+  ``c_m = 0`` at every height; it is integrated from ``h = inf`` so that
+  ``dc_L/dh = C_Lh`` and ``dc_m/dh = C_mh`` hold there::
+
+      [C_La  C_Lde] [alpha_t']     [C_Lh]
+      [C_ma  C_mde] [eta_t'  ] = - [C_mh]
+
+  and then ``c_L = C_L0 + C_La (alpha - alpha_t) + C_Lde (eta - eta_t)`` and
+  ``c_m = C_ma (alpha - alpha_t) + C_mde (eta - eta_t)`` have exactly Table 1's
+  alpha- and h-derivatives on the trim curve, at every height, and are linear
+  in the elevator as Eq. (5b) asks.
+* Drag keeps Table 1's ``C_Da`` and ``C_Dh``: the trim drag ``D_t`` is integrated
+  along the trim curve, ``D_t' = C_Dh + C_Da alpha_t'``, because the three drag rows
+  cannot all hold (see ``docs/model.md``); its constant is the one that fits the
+  ``C_D0`` row best in relative least squares (it meets the lowest column, the
+  ground-effect cruise, to 0.02 %; the others within 8 %). Away from
+  trim ``c_D = D_t + C_Da da + C_Da**2/(2 D_t) da**2`` (minimum drag ``D_t/2``).
+* A smooth stall: ``sp(x)``, a C2 ramp ``max(x, 0)`` rounded by a quintic over
+  ``|x| < w`` (``x = alpha - alpha_stall``, ``w = stall_width``), removes
+  ``2 C_La sp(x)`` from lift (a C_L maximum at ``alpha_stall``, slope ``-C_La``
+  beyond) and adds ``stall_drag * sp(x)`` to drag. It is exactly zero below
+  ``alpha_stall - w``, so it leaves the trim derivatives alone.
+
+Everything is tabulated at construction as a C2 cubic spline on a uniform grid
+in ``s``; the step evaluates it with one index computation and Horner's rule,
+and never calls scipy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cache, lru_cache
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.interpolate import CubicSpline, PchipInterpolator
+
+from .params import VehicleParams
+from .table import HEIGHT_DERIVATIVE_ROWS, HEIGHTS, TABLE1
+
+#: s = 1/(1 + h/c) at the Table 1 columns (0 for h = inf).
+TABLE_S: np.ndarray = np.array([0.0 if math.isinf(h) else 1.0 / (1.0 + h) for h in HEIGHTS])
+
+#: Names of the functions of height tabulated for the step, in table order.
+TABULATED: tuple[str, ...] = ("CLa", "alpha_t", "eta_t", "Cma", "Cmad", "Dt", "CDa", "Kd")
+
+#: Uniform spline intervals in s. Errors against the construction are ~1e-9.
+GRID_INTERVALS = 512
+
+
+def height_to_s(h_over_c: np.ndarray | float) -> np.ndarray:
+    """Map ``h/c`` in ``[0, inf]`` to ``s = 1/(1+h/c)`` in ``[1, 0]``."""
+    h = np.asarray(h_over_c, dtype=float)
+    with np.errstate(divide="ignore"):
+        return np.where(np.isinf(h), 0.0, 1.0 / (1.0 + np.where(np.isinf(h), 0.0, h)))
+
+
+class _Row:
+    """One Table 1 row as a C1 function of s: PCHIP inside, linear beyond the last column."""
+
+    def __init__(self, name: str) -> None:
+        y = np.asarray(TABLE1[name], dtype=float)
+        self.scaled = name in HEIGHT_DERIVATIVE_ROWS
+        if self.scaled:
+            y = np.concatenate([[0.0], y[1:] / TABLE_S[1:] ** 2])
+        self._p = PchipInterpolator(TABLE_S, y, extrapolate=False)
+        self._dp = self._p.derivative()
+        self._s_end = float(TABLE_S[-1])
+        self._y_end = float(y[-1])
+        self._slope_end = float(self._dp(self._s_end))
+
+    def base(self, s: np.ndarray) -> np.ndarray:
+        """The interpolated quantity (``C_Xh/s**2`` for height rows)."""
+        s = np.asarray(s, dtype=float)
+        inner = self._p(np.minimum(s, self._s_end))
+        return np.where(s > self._s_end, self._y_end + self._slope_end * (s - self._s_end), inner)
+
+    def __call__(self, s: np.ndarray) -> np.ndarray:
+        s = np.asarray(s, dtype=float)
+        return self.base(s) * s**2 if self.scaled else self.base(s)
+
+
+@cache
+def _rows() -> dict[str, _Row]:
+    return {name: _Row(name) for name in TABLE1}
+
+
+def table_derivatives(h_over_c: float) -> dict[str, float]:
+    """Table 1 interpolated at ``h_over_c`` (the note's derivatives, no model)."""
+    if not (isinstance(h_over_c, (int, float)) and h_over_c > 0 and not math.isnan(h_over_c)):
+        raise ValueError(f"h_over_c must be a number in (0, inf], got {h_over_c!r}")
+    s = height_to_s(h_over_c)
+    return {name: float(row(s)) for name, row in _rows().items()}
+
+
+@dataclass(frozen=True)
+class AeroTables:
+    """Precomputed functions of height for one vehicle: spline coefficients on s.
+
+    ``coef`` has shape ``(4, K, n)``: cubic, quadratic, linear, constant
+    coefficients in the local coordinate ``t = s*n - i`` of interval ``i``,
+    for the ``K`` functions named in :data:`TABULATED`.
+    """
+
+    coef: np.ndarray
+    n: int
+
+    def evaluate(self, h_over_c: np.ndarray | float) -> dict[str, np.ndarray]:
+        """Evaluate the tabulated functions at heights (for analysis, not the hot path)."""
+        s = height_to_s(np.maximum(np.asarray(h_over_c, dtype=float), 0.0))
+        u = s * self.n
+        i = np.minimum(u.astype(np.intp), self.n - 1)
+        t = u - i
+        c = self.coef[:, :, i]
+        val = ((c[0] * t + c[1]) * t + c[2]) * t + c[3]
+        return {name: val[k] for k, name in enumerate(TABULATED)}
+
+
+def _trim_curve_rhs(params: VehicleParams, rows: dict[str, _Row]):
+    m = np.empty((2, 2))
+
+    def rhs(s: float, y: np.ndarray) -> np.ndarray:
+        # d/ds of (alpha_t, eta_t, D_t); dh/ds = -1/s**2 cancels the s**2 scaling.
+        m[0, 0], m[0, 1] = rows["CLa"](s), params.cl_de
+        m[1, 0], m[1, 1] = rows["Cma"](s), params.cm_de
+        g = np.array([rows["CLh"].base(s), rows["Cmh"].base(s)])
+        da, de = np.linalg.solve(m, g)
+        dd = -rows["CDh"].base(s) + rows["CDa"](s) * da
+        return np.array([da, de, dd])
+
+    return rhs
+
+
+def _drag_offset(knots: np.ndarray, d_t: np.ndarray) -> float:
+    """Constant shift of the integrated trim drag minimising the relative error
+    against Table 1's ``C_D0`` over its five columns (least squares)."""
+    at_cols = np.interp(TABLE_S, knots, d_t)
+    cd0 = np.asarray(TABLE1["CD0"], dtype=float)
+    return float(np.sum((cd0 - at_cols) / cd0**2) / np.sum(1.0 / cd0**2))
+
+
+@lru_cache(maxsize=64)
+def build_tables(params: VehicleParams, n: int = GRID_INTERVALS) -> AeroTables:
+    """Integrate the trim curve and tabulate everything the step needs."""
+    rows = _rows()
+    knots = np.linspace(0.0, 1.0, n + 1)
+    y0 = [params.alpha_trim_inf, 0.0, TABLE1["CD0"][0]]
+    sol = solve_ivp(_trim_curve_rhs(params, rows), (0.0, 1.0), y0, t_eval=knots,
+                    rtol=1e-12, atol=1e-14, method="DOP853")
+    if not sol.success:  # pragma: no cover - smooth, bounded integrand
+        raise RuntimeError(f"trim-curve integration failed: {sol.message}")
+    alpha_t, eta_t, d_t = sol.y
+    d_t = d_t + _drag_offset(knots, d_t)
+    if np.any(d_t <= 0):
+        raise ValueError("the drag construction gave non-positive trim drag; check the table")
+    cda = rows["CDa"](knots)
+    values = {
+        "CLa": rows["CLa"](knots),
+        "alpha_t": alpha_t,
+        "eta_t": eta_t,
+        "Cma": rows["Cma"](knots),
+        "Cmad": rows["Cmad"](knots),
+        "Dt": d_t,
+        "CDa": cda,
+        "Kd": cda**2 / (2.0 * d_t),
+    }
+    coef = np.empty((4, len(TABULATED), n))
+    for k, name in enumerate(TABULATED):
+        # Spline in the local coordinate t = s*n - i, so evaluation needs no scaling.
+        cs = CubicSpline(np.arange(n + 1, dtype=float), values[name], bc_type="not-a-knot")
+        coef[:, k, :] = cs.c
+    coef.setflags(write=False)
+    return AeroTables(coef=coef, n=n)
