@@ -148,15 +148,18 @@ def _scalar_lookup(tables: AeroTables):
 
 def _array_lookup(tables: AeroTables):
     n = tables.n
-    coef = tables.coef
+    # (4*K, n), C order: one contiguous gather along the last axis serves all K cubics.
+    rows = np.ascontiguousarray(tables.coef.reshape(4 * _K, n))
+    c3, c2, c1 = slice(0, _K), slice(_K, 2 * _K), slice(2 * _K, 3 * _K)
+    c0 = slice(3 * _K, 4 * _K)
 
     def lookup(s: np.ndarray):
         u = s * n
         i = u.astype(np.intp)
         np.minimum(i, n - 1, out=i)
         t = u - i
-        c = coef[:, :, i]
-        return tuple(((c[0] * t + c[1]) * t + c[2]) * t + c[3])
+        c = rows.take(i, axis=1)
+        return tuple(((c[c3] * t + c[c2]) * t + c[c1]) * t + c[c0])
 
     return lookup
 
