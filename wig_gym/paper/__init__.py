@@ -10,7 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from . import identify, rootlocus
+from . import dryden, flare, gust, identify, limitcycle, rootlocus, steps
 
 FigureMaker = Callable[[Path], dict[str, Any]]
 
@@ -18,6 +18,11 @@ FigureMaker = Callable[[Path], dict[str, Any]]
 FIGURES: dict[str, FigureMaker] = {
     "rootlocus": rootlocus.make,
     "identify": identify.make,
+    "limitcycle": limitcycle.make,
+    "flare": flare.make,
+    "steps": steps.make,
+    "gust": gust.make,
+    "dryden": dryden.make,
 }
 
 
