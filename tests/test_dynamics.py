@@ -105,3 +105,19 @@ def test_gusts_act_on_the_wing_now_and_the_tail_later():
     assert wing[3] > both[3]
     head = MODEL.rhs_batch(y, u, np.array([[0.0, 0.0, 0.02]]))[0]
     assert head[1] > base[1] and head[0] < base[0]  # more lift and more drag in a headwind
+
+
+def test_a_vertical_gust_tilts_lift_forward_and_drag_up():
+    # At trim, d(dv/dtau)/d(alpha_g) = (C_L0 - C_Da) v0^2 (lift tilted forward minus the drag
+    # rise) and d(v dgamma/dtau)/d(alpha_g) = (C_La - tail share + C_D0) v0^2; Table 1 at 0.4.
+    t = trim(0.4)
+    y = np.array([t.state])
+    u = np.array([t.control])
+    eps = 1e-6
+    up = MODEL.rhs_batch(y, u, np.array([[eps, 0.0, 0.0]]))[0]
+    dn = MODEL.rhs_batch(y, u, np.array([[-eps, 0.0, 0.0]]))[0]
+    d = (up - dn) / (2 * eps)
+    v0sq = t.v**2
+    assert d[0] == pytest.approx((0.9 - 0.70) * v0sq, rel=1e-4)
+    cd = t.thrust / v0sq
+    assert d[1] * t.v == pytest.approx((3.6 - X113.tail_cl_alpha + cd) * v0sq, rel=1e-4)

@@ -108,8 +108,12 @@ def _make_rhs(params: VehicleParams, backend: _Backend):
         c_l = cl0 + cla * da + cl_de * de_rel + cl_tail * dtail - 2.0 * cla * sp
         c_d = d_t + (cda + kd * da) * da + d_stall * sp
         thrust = thr * t_max * maximum(1.0 - t_slope * (va - v_ref), 0.0)
-        dv = thrust - c_d * qbar - sg
-        dgam = (c_l * qbar - cg) / v
+        # Lift and drag act normal and parallel to the air-relative velocity, which a
+        # vertical gust tilts by agw from the flight path: lift tilts forward and drag
+        # upward (small-angle, |agw| << 1). Without this the gust's drag rise would go
+        # uncancelled (C_L0 = 0.9 ~ C_Da = 0.86 in Table 1).
+        dv = thrust - (c_d - c_l * agw) * qbar - sg
+        dgam = ((c_l + c_d * agw) * qbar - cg) / v
         adot = q - dgam
         c_m = cma * da + cm_de * de_rel + cm_tail * dtail + (cmad * adot + cmq * q) / (mu * va)
         dq = kq * c_m * qbar
@@ -218,7 +222,9 @@ class Model:
         """Aerodynamic coefficients ``c_L, c_D, c_m`` and ``T/W`` at ``(N, 6)`` states.
 
         Recovered exactly from the equations of motion (Eqs. 1-3 solved for the
-        coefficients), so they are by construction the ones the step integrates.
+        coefficients), so they are by construction the ones the step integrates. With a
+        vertical gust they are the coefficients of the force normal and parallel to the
+        flight path (lift and drag tilted by the wing's gust angle).
         """
         y = np.atleast_2d(np.asarray(state, dtype=float))
         u = np.atleast_2d(np.asarray(control, dtype=float))
