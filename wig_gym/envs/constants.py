@@ -1,0 +1,88 @@
+"""Public constants of the WIG environments: observation layout, normalisation, envelope.
+
+Controllers that want physical values back invert the observation componentwise::
+
+    value[i] = obs[i] * OBS_SCALE[i] + OBS_OFFSET[i]        # in OBS_UNITS[i]
+
+(``obs`` is float32, so the round trip is exact to float32 precision; values beyond
+``OBS_LIMIT`` are clipped, which only ever happens on a terminal step because the
+flight envelope below bounds every observed quantity well inside it).
+"""
+
+from __future__ import annotations
+
+from wig_gym.physics import DEFAULT_DT_SECONDS
+
+#: Names of the observation components, in order (all three envs share this layout).
+OBS_NAMES: tuple[str, ...] = (
+    "height_error",
+    "height",
+    "airspeed_error",
+    "flight_path",
+    "pitch",
+    "pitch_rate",
+    "alpha",
+    "vertical_speed",
+    "throttle",
+    "elevator",
+)
+
+#: Physical unit of each component before normalisation.
+OBS_UNITS: tuple[str, ...] = (
+    "chord",  # (h - h_target) / c
+    "chord",  # h / c, height of the c.g. (mean quarter chord)
+    "1",  # (V - V_ref) / V_ref, V_ref = reference trim speed sqrt(1/C_L0) v_n
+    "rad",  # flight-path angle gamma, positive climbing
+    "rad",  # pitch angle theta
+    "rad/s",  # pitch rate d theta / dt
+    "rad",  # angle of attack theta - gamma (of the flight path, without gusts)
+    "chord/s",  # vertical speed dh/dt / c, positive climbing
+    "1",  # throttle in [0, 1] as applied over the last step
+    "1",  # elevator / elevator_limit as applied over the last step, in [-1, 1]
+)
+
+#: Subtracted before scaling (so that trimmed ground-effect flight sits near zero).
+OBS_OFFSET: tuple[float, ...] = (0.0, 1.0, 0.0, 0.0, 0.05, 0.0, 0.08, 0.0, 0.5, 0.0)
+
+#: Divisor after the offset: ``obs = (value - OBS_OFFSET) / OBS_SCALE``.
+OBS_SCALE: tuple[float, ...] = (0.5, 1.0, 0.1, 0.1, 0.1, 0.5, 0.1, 1.0, 0.5, 1.0)
+
+#: Observation space bound: every component lies in ``[-OBS_LIMIT, OBS_LIMIT]``.
+OBS_LIMIT = 20.0
+
+#: Seconds per env step (one RK4 step of the physics; 10 Hz control).
+DT_S = DEFAULT_DT_SECONDS
+
+#: Default episode length in steps (60 s).
+EPISODE_STEPS = 600
+
+#: Default distance of the lowest nose point ahead of the c.g., in chords. The X-113
+#: (8.4 m long, chord 1.86 m here) has its bow roughly 1.5 chords ahead of the c.g.;
+#: the trailing edge / hull step behind the c.g. is ``params.cg_to_trailing_edge_over_c``.
+NOSE_AHEAD_OF_CG_OVER_C = 1.5
+
+# Flight envelope: leaving it ends the episode (terminated). Chosen generously so that
+# only clearly unrecoverable or violent flight ends an episode, and so that every
+# observed quantity stays far inside OBS_LIMIT.
+#: Allowed speed range as a fraction of the reference trim speed ``V_ref``.
+SPEED_RANGE_OVER_VREF: tuple[float, float] = (0.6, 1.5)
+#: Largest allowed ``|flight-path angle|`` (rad, 20 deg).
+FLIGHT_PATH_LIMIT_RAD = 0.35
+#: Largest allowed ``|pitch angle|`` (rad, about 28.6 deg).
+PITCH_LIMIT_RAD = 0.5
+#: Largest allowed ``|pitch rate|`` (rad/s, about 86 deg/s).
+PITCH_RATE_LIMIT_RAD_S = 1.5
+#: Smallest allowed angle of attack (rad, about -11.5 deg); the stall bounds it above.
+ALPHA_MIN_RAD = -0.2
+
+#: Reward of the step on which an episode terminates (contact, stall, envelope).
+TERMINAL_REWARD = -1.0
+
+#: Heights of the transition regime of the note (P-branch unstable), in chords.
+TRANSITION_BAND_C: tuple[float, float] = (0.5, 2.0)
+
+#: Standard normals pre-drawn per env and refill (turbulence noise), rows of 3.
+NOISE_BLOCK_STEPS = 64
+
+#: Steps of (time, height) kept for rendering (only when a render mode is set).
+RENDER_HISTORY_STEPS = 300

@@ -1,0 +1,794 @@
+"""The pluggable pieces of the three tasks, shared by the single and the vector envs.
+
+A :class:`Task` holds a task's difficulty settings and supplies
+
+* :meth:`Task.sample` - the initial condition and command schedule of an episode
+  (scalar Python, one env at a time, from that env's own ``np.random.Generator``);
+* :meth:`Task.make_reward` and :meth:`Task.make_progress` - the per-step reward and
+  the success bookkeeping, written once as code generic over Python floats and NumPy
+  arrays (see :class:`Backend`), so that the single env (floats, fast) and the vector
+  env (arrays) compute bit-identical values.
+
+:func:`build_evaluator` wraps those into the per-step evaluation common to all tasks
+(observation, termination, reward, success). The generic code uses only ``+ - * /``,
+comparisons, ``|``/``&`` on booleans and the backend's ``min``/``max``/``abs``/``sin``/
+``where``: their results do not depend on the backend (IEEE arithmetic is correctly
+rounded; libm and NumPy agree on ``sin``, which ``tests/test_dynamics.py`` guards).
+No ``exp``/``log``/``pow``/``tanh``, whose last bits differ between libm and NumPy.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from wig_gym.physics import VehicleParams, get_model
+from wig_gym.physics.aero import TABULATED
+from wig_gym.physics.disturbances import GUST_COMPONENTS, GUST_KINDS, LEVELS
+
+from . import constants as C
+
+# -- backends --------------------------------------------------------------------------------
+
+
+def _where_float(cond: Any, a: Any, b: Any) -> Any:
+    return a if cond else b
+
+
+@dataclass(frozen=True)
+class Backend:
+    """The few non-arithmetic operations the generic task code may use."""
+
+    sin: Callable[[Any], Any]
+    cos: Callable[[Any], Any]
+    sqrt: Callable[[Any], Any]
+    minimum: Callable[[Any, Any], Any]
+    maximum: Callable[[Any, Any], Any]
+    abs: Callable[[Any], Any]
+    where: Callable[[Any, Any, Any], Any]
+    logical_not: Callable[[Any], Any]
+
+
+#: Python floats (single env).
+FLOAT = Backend(math.sin, math.cos, math.sqrt, min, max, abs, _where_float, lambda x: not x)
+#: NumPy arrays over envs (vector env).
+ARRAY = Backend(np.sin, np.cos, np.sqrt, np.minimum, np.maximum, np.abs, np.where, np.logical_not)
+
+
+# -- validation helpers ----------------------------------------------------------------------
+
+
+def check_number(name: str, value: object, lo: float, hi: float) -> float:
+    """``float(value)`` if it is a finite real number in ``[lo, hi]``, else ``ValueError``."""
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    v = float(value) if ok else math.nan  # type: ignore[arg-type]
+    if not (math.isfinite(v) and lo <= v <= hi):
+        raise ValueError(f"{name} must be a finite number in [{lo:g}, {hi:g}], got {value!r}")
+    return v
+
+
+def check_range_pair(name: str, value: object, lo: float, hi: float) -> tuple[float, float]:
+    """A ``(low, high)`` pair with ``lo <= low <= high <= hi``, else ``ValueError``."""
+    try:
+        a, b = value  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a pair (low, high) within [{lo:g}, {hi:g}], "
+                         f"got {value!r}") from None
+    a = check_number(f"{name}[0]", a, lo, hi)
+    b = check_number(f"{name}[1]", b, lo, hi)
+    if a > b:
+        raise ValueError(f"{name} must be a pair (low, high) with low <= high within "
+                         f"[{lo:g}, {hi:g}], got {value!r}")
+    return a, b
+
+
+def check_level(name: str, value: object) -> str:
+    if not isinstance(value, str) or value not in LEVELS:
+        raise ValueError(f"{name} must be one of {LEVELS}, got {value!r}")
+    return value
+
+
+# -- physical context ------------------------------------------------------------------------
+
+
+class Physics:
+    """Everything about the vehicle and the env geometry the tasks need (picklable).
+
+    Args:
+        params: the vehicle.
+        nose_ahead_of_cg_over_c: the lowest nose point's distance ahead of the c.g. (chords).
+        episode_steps: time limit in steps.
+    """
+
+    def __init__(self, params: VehicleParams, nose_ahead_of_cg_over_c: float,
+                 episode_steps: int) -> None:
+        if not isinstance(params, VehicleParams):
+            raise ValueError(f"params must be a wig_gym.physics.VehicleParams, got "
+                             f"{type(params).__name__}")
+        self.params = params
+        self.nose_c = check_number("nose_ahead_of_cg_over_c", nose_ahead_of_cg_over_c, 0.0, 10.0)
+        if (isinstance(episode_steps, bool) or not isinstance(episode_steps, (int, np.integer))
+                or not 1 <= episode_steps <= 1_000_000):
+            raise ValueError(f"episode_steps must be an integer in [1, 1000000], "
+                             f"got {episode_steps!r}")
+        self.episode_steps = int(episode_steps)
+        p = params
+        self.mu = p.mu
+        self.t_n = p.t_n
+        self.v_n = p.v_n
+        self.s_n = p.s_n
+        self.chord = p.chord
+        self.v_ref = p.v_ref
+        self.dt_s = C.DT_S
+        self.dt_tau = C.DT_S / p.t_n
+        self.te_c = p.cg_to_trailing_edge_over_c
+        tables = get_model(p).tables
+        self._n = tables.n
+        self._kidx = [TABULATED.index(name) for name in ("alpha_t", "eta_t", "Dt")]
+        # Plain nested lists for scalar Python, an array for batches (both picklable).
+        self._rows = [[tables.coef[:, k, i].tolist() for k in self._kidx]
+                      for i in range(tables.n)]
+        self._coef = np.ascontiguousarray(tables.coef[:, self._kidx, :])
+
+    def _curves_float(self, h: float) -> tuple[float, float, float]:
+        # Same spline and arithmetic as the physics step's lookup.
+        s = 1.0 / (1.0 + max(h, 0.0))
+        u = s * self._n
+        i = min(int(u), self._n - 1)
+        t = u - i
+        out = []
+        for c3, c2, c1, c0 in self._rows[i]:
+            out.append(((c3 * t + c2) * t + c1) * t + c0)
+        return out[0], out[1], out[2]
+
+    def _curves_array(self, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s = 1.0 / (1.0 + np.maximum(h, 0.0))
+        u = s * self._n
+        i = np.minimum(u.astype(np.intp), self._n - 1)
+        t = u - i
+        c = self._coef[:, :, i]
+        val = ((c[0] * t + c[1]) * t + c[2]) * t + c[3]
+        return val[0], val[1], val[2]
+
+    def _trim_values(self, B: Backend, curves: Callable[[Any], Any], h: Any, gamma: Any
+                     ) -> tuple[Any, Any, Any, Any, Any]:
+        """``(v, theta, throttle, elevator, alpha)`` on the trim curve, generic."""
+        p = self.params
+        a_t, e_t, d_t = curves(h)
+        v = B.sqrt(B.cos(gamma) / p.cl_design)
+        k = B.maximum(1.0 - p.thrust_speed_slope * (v - self.v_ref), 0.0) * p.thrust_max
+        ok = k > 0.0
+        thr = B.where(ok, (d_t * v * v + B.sin(gamma)) / B.where(ok, k, 1.0), math.inf)
+        return v, a_t + gamma, thr, e_t, a_t
+
+    def trim_batch(self, h: np.ndarray, gamma: np.ndarray, check: bool = True
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`trim` for arrays: ``(v, theta, throttle, elevator)``, bit-identical.
+
+        ``check=False`` skips the validity checks, for starts drawn from ranges that
+        :meth:`Task.check_starts` validated.
+        """
+        v, th, thr, e_t, a_t = self._trim_values(ARRAY, self._curves_array, h, gamma)
+        if not check:
+            return v, th, thr, e_t
+        p = self.params
+        lo, hi = C.SPEED_RANGE_OVER_VREF
+        good = ((thr >= 0.0) & (thr <= 1.0) & (np.abs(e_t) <= p.elevator_limit)
+                & (a_t > C.ALPHA_MIN_RAD) & (a_t < p.alpha_stall - p.stall_width)
+                & (np.abs(th) < C.PITCH_LIMIT_RAD) & (v > lo * self.v_ref)
+                & (v < hi * self.v_ref))
+        if not good.all():
+            j = int(np.flatnonzero(~good)[0])
+            self.trim("params", float(h[j]), float(gamma[j]))  # raises the same error
+        return v, th, thr, e_t
+
+    def trim(self, name: str, h: float, gamma: float = 0.0
+             ) -> tuple[tuple[float, ...], tuple[float, float]]:
+        """Steady flight at ``C_L = cl_design`` at height ``h`` (chords) on path ``gamma``.
+
+        On the model's reference trim curve ``alpha = alpha_t(h)``, ``eta = eta_t(h)``
+        the lift coefficient is ``C_L0`` and the moment zero exactly, so the trim is
+        analytic: ``v = sqrt(cos(gamma)/C_L0)``, throttle from Eq. (1). Same spline
+        values as the step (no root finding, a few microseconds).
+
+        Raises:
+            ValueError: naming ``name`` when the trim needs controls out of range or
+                flies outside the envelope.
+        """
+        p = self.params
+        v, _, thr, e_t, a_t = self._trim_values(FLOAT, self._curves_float, h, gamma)
+        problem = None
+        if not 0.0 <= thr <= 1.0:
+            problem = f"throttle {thr:.3f} outside [0, 1]"
+        elif abs(e_t) > p.elevator_limit:
+            problem = f"elevator {e_t:.3f} rad outside +-{p.elevator_limit:.3f}"
+        elif not C.ALPHA_MIN_RAD < a_t < p.alpha_stall - p.stall_width:
+            problem = (f"alpha {a_t:.3f} rad outside ({C.ALPHA_MIN_RAD:g}, "
+                       f"alpha_stall - stall_width = {p.alpha_stall - p.stall_width:.3f})")
+        elif abs(a_t + gamma) >= C.PITCH_LIMIT_RAD:
+            problem = f"pitch {a_t + gamma:.3f} rad outside +-{C.PITCH_LIMIT_RAD:g}"
+        lo, hi = C.SPEED_RANGE_OVER_VREF
+        if problem is None and not lo * self.v_ref < v < hi * self.v_ref:
+            problem = f"speed {v:.3f} v_n outside the envelope"
+        if problem is not None:
+            raise ValueError(f"{name}: no trim for these params at h/c = {h:g}, "
+                             f"gamma = {gamma:g} rad: needs {problem}")
+        return (v, gamma, a_t + gamma, 0.0, h / self.mu, 0.0), (thr, e_t)
+
+    def check_start(self, h: float, gamma: float = 0.0) -> None:
+        """``ValueError`` unless the trim at ``h`` exists and clears the surface."""
+        state = self.trim("params", h, gamma)[0]
+        if self.clearance_c(h, state[2]) <= 0.0:
+            raise ValueError(f"params: the trim at h/c = {h:g} puts the craft on the surface "
+                             f"(check nose_ahead_of_cg_over_c and "
+                             f"cg_to_trailing_edge_over_c)")
+
+    def clearance_c(self, h: float, theta: float) -> float:
+        """Height of the lowest point (trailing edge or nose) in chords."""
+        st = math.sin(theta)
+        return min(h - self.te_c * st, h + self.nose_c * st)
+
+
+# -- episodes and options --------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class GustEvent:
+    """A discrete gust scheduled by ``reset(options={"gust": {...}})``.
+
+    ``kind`` ``"1-cosine"`` (CS-25.341 shape, peak at one ``half_width_m`` into it) or
+    ``"triangular"`` (the gust note's Eq. 1 frozen in space, peak at ``half_width_m``);
+    ``amplitude_mps`` positive up (vertical) or headwind (horizontal); the leading
+    edge lies ``start_s`` seconds ahead at the reference speed (or at ``start_x_m``
+    downrange of the start).
+    """
+
+    kind: str
+    amplitude_mps: float
+    half_width_m: float
+    start_x_m: float
+    component: str
+
+
+@dataclass(frozen=True)
+class Episode:
+    """The initial condition and commands of one episode (scalars)."""
+
+    state: tuple[float, ...]
+    control: tuple[float, float]
+    targets_c: tuple[float, ...]
+    gust_level: str
+    gust: GustEvent | None
+
+
+OPTION_KEYS: tuple[str, ...] = ("target_height_c", "target_heights_c", "initial_height_c",
+                                "initial_state", "initial_control", "gust_level", "gust")
+_GUST_KEYS = ("kind", "amplitude_mps", "half_width_m", "start_s", "start_x_m", "component")
+
+
+def parse_gust(value: object, v_ref_mps: float) -> GustEvent:
+    """Validate ``options["gust"]``."""
+    if not isinstance(value, Mapping):
+        raise ValueError(f"options['gust'] must be a dict with keys {_GUST_KEYS}, got {value!r}")
+    bad = sorted(set(value) - set(_GUST_KEYS))
+    if bad:
+        raise ValueError(f"options['gust'] has unknown keys {bad}; allowed {_GUST_KEYS}")
+    kind = value.get("kind", "1-cosine")
+    if kind not in GUST_KINDS:
+        raise ValueError(f"options['gust']['kind'] must be one of {GUST_KINDS}, got {kind!r}")
+    comp = value.get("component", "vertical")
+    if comp not in GUST_COMPONENTS:
+        raise ValueError(f"options['gust']['component'] must be one of {GUST_COMPONENTS}, "
+                         f"got {comp!r}")
+    amp = check_number("options['gust']['amplitude_mps']", value.get("amplitude_mps", 3.0),
+                       -30.0, 30.0)
+    width = check_number("options['gust']['half_width_m']", value.get("half_width_m", 15.0),
+                         0.1, 1000.0)
+    if "start_s" in value and "start_x_m" in value:
+        raise ValueError("options['gust'] takes at most one of start_s and start_x_m")
+    if "start_x_m" in value:
+        x0 = check_number("options['gust']['start_x_m']", value["start_x_m"], -1e5, 1e5)
+    else:
+        x0 = check_number("options['gust']['start_s']", value.get("start_s", 5.0), 0.0,
+                          3600.0) * v_ref_mps
+    return GustEvent(kind=kind, amplitude_mps=amp, half_width_m=width, start_x_m=x0,
+                     component=comp)
+
+
+def _check_options(options: Mapping[str, Any] | None) -> Mapping[str, Any]:
+    if options is None:
+        return {}
+    if not isinstance(options, Mapping):
+        raise ValueError(f"options must be a dict or None, got {type(options).__name__}")
+    bad = sorted(set(options) - set(OPTION_KEYS))
+    if bad:
+        raise ValueError(f"unknown reset options {bad}; allowed {OPTION_KEYS}")
+    return options
+
+
+def _check_state(ph: Physics, task: Task, value: object) -> tuple[float, ...]:
+    """``options["initial_state"]``: the model state inside the flight envelope."""
+    name = "options['initial_state']"
+    try:
+        vals = [float(x) for x in value]  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        vals = []
+    if len(vals) != 6 or not all(math.isfinite(x) for x in vals):
+        raise ValueError(f"{name} must be 6 finite numbers (v, gamma, theta, q, z, x) in the "
+                         f"model's units (wig_gym.physics.STATE_NAMES), got {value!r}")
+    v, gam, th, q, z, _x = vals
+    lo, hi = C.SPEED_RANGE_OVER_VREF
+    h = z * ph.mu
+    checks = [
+        ("v", v, lo * ph.v_ref, hi * ph.v_ref),
+        ("gamma", gam, -C.FLIGHT_PATH_LIMIT_RAD, C.FLIGHT_PATH_LIMIT_RAD),
+        ("theta", th, -C.PITCH_LIMIT_RAD, C.PITCH_LIMIT_RAD),
+        ("q", q, -C.PITCH_RATE_LIMIT_RAD_S * ph.t_n, C.PITCH_RATE_LIMIT_RAD_S * ph.t_n),
+        ("theta - gamma", th - gam, C.ALPHA_MIN_RAD, ph.params.alpha_stall),
+        ("mu*z (h/c)", h, 0.0, task.h_max_c),
+    ]
+    for label, x, a, b in checks:
+        if not a <= x <= b:
+            raise ValueError(f"{name}: {label} must lie in [{a:g}, {b:g}] (the flight "
+                             f"envelope), got {x:g}")
+    if ph.clearance_c(h, th) <= 0.0:
+        raise ValueError(f"{name}: the craft touches the surface (lowest point at "
+                         f"{ph.clearance_c(h, th):g} chords); raise z or reduce |theta|")
+    return tuple(vals)
+
+
+def _check_control(ph: Physics, value: object) -> tuple[float, float]:
+    name = "options['initial_control']"
+    try:
+        thr, de = (float(x) for x in value)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be (throttle in [0, 1], elevator in rad within "
+                         f"+-elevator_limit), got {value!r}") from None
+    lim = ph.params.elevator_limit
+    check_number(f"{name}[0] (throttle)", thr, 0.0, 1.0)
+    check_number(f"{name}[1] (elevator, rad)", de, -lim, lim)
+    return thr, de
+
+
+# -- tasks -----------------------------------------------------------------------------------
+
+_Fn = Callable[..., Any]
+
+
+class Task:
+    """Base class: one task's settings and its pluggable pieces."""
+
+    #: Env id this task is registered under.
+    env_id: str = ""
+    #: Number of action components (2: throttle, elevator; 1: throttle only).
+    action_dim: int = 2
+    #: Upper edge of the flight envelope in height, chords.
+    h_max_c: float = 4.0
+    #: Gust level when neither the constructor nor reset options name one.
+    default_gust_level: str = "moderate"
+    #: Steps per command segment (the whole episode unless the task steps its command).
+    segment_steps: int = 1 << 30
+    #: Number of command segments.
+    n_segments: int = 1
+
+    def configure(self, ph: Physics) -> None:
+        """Check the settings against the vehicle and episode length (ValueError)."""
+
+    def check_starts(self, ph: Physics) -> None:
+        """``ValueError`` unless the trims of a dense sample of the random starts exist
+        and clear the surface (every corner of the uniforms' cube plus 4096 points).
+
+        After this the vector env's autoresets skip the per-reset checks.
+        """
+        n = self.n_uniform
+        corners = ((np.arange(1 << min(n, 10))[:, None] >> np.arange(n)) & 1).astype(float)
+        u = np.concatenate([corners, np.random.default_rng(0).random((4096, n))])
+        h0, _, gamma = self.from_uniform(ARRAY, list(u.T))
+        gamma = gamma * np.ones_like(h0)
+        _, th, _, _ = ph.trim_batch(h0, gamma)
+        st = np.sin(th)
+        low = np.minimum(h0 - ph.te_c * st, h0 + ph.nose_c * st)
+        if not (low > 0.0).all():
+            j = int(np.argmin(low))
+            ph.check_start(float(h0[j]), float(gamma[j]))  # raises naming the cause
+
+    def settings(self) -> dict[str, Any]:
+        """The difficulty settings (for repr and docs)."""
+        return {}
+
+    #: Uniform random numbers drawn per episode (one ``rng.random(n_uniform)`` call).
+    n_uniform: int = 1
+
+    def from_uniform(self, B: Backend, u: Sequence[Any]) -> tuple[Any, tuple[Any, ...], Any]:
+        """``(initial height, command schedule, initial flight-path angle)`` from the
+        uniforms ``u`` (floats, or arrays over envs: generic code)."""
+        raise NotImplementedError
+
+    def draw(self, rng: np.random.Generator, ph: Physics
+             ) -> tuple[float, tuple[float, ...], float]:
+        """Random ``(initial height, command schedule, initial flight-path angle)``.
+
+        Always the same draws, so that option overrides keep the stream.
+        """
+        return self.from_uniform(FLOAT, rng.random(self.n_uniform).tolist())
+
+    def sample(self, rng: np.random.Generator, ph: Physics, options: Mapping[str, Any] | None,
+               default_level: str) -> Episode:
+        """Initial condition of an episode, with ``options`` overriding the random draws.
+
+        The random numbers are drawn in the same order whatever the options, so that an
+        override changes only what it names.
+        """
+        opts = _check_options(options)
+        h0, targets, gamma = self.draw(rng, ph)
+        if "target_heights_c" in opts:
+            seq = opts["target_heights_c"]
+            if not isinstance(seq, Sequence) or len(seq) != self.n_segments:
+                raise ValueError(f"options['target_heights_c'] must be a sequence of "
+                                 f"{self.n_segments} heights (one per command segment), "
+                                 f"got {seq!r}")
+            targets = tuple(check_number(f"options['target_heights_c'][{i}]", x, 0.02,
+                                         self.h_max_c) for i, x in enumerate(seq))
+        if "target_height_c" in opts:
+            if "target_heights_c" in opts:
+                raise ValueError("give at most one of target_height_c and target_heights_c")
+            hc = check_number("options['target_height_c']", opts["target_height_c"], 0.02,
+                              self.h_max_c)
+            targets = (hc,) * self.n_segments
+        if "initial_height_c" in opts:
+            h0 = check_number("options['initial_height_c']", opts["initial_height_c"], 0.02,
+                              self.h_max_c)
+        level = check_level("options['gust_level']", opts.get("gust_level", default_level))
+        gust = parse_gust(opts["gust"], ph.v_ref * ph.v_n) if "gust" in opts else None
+        if "initial_state" in opts:
+            if "initial_height_c" in opts:
+                raise ValueError("give at most one of initial_state and initial_height_c")
+            state = _check_state(ph, self, opts["initial_state"])
+            if "initial_control" in opts:
+                control = _check_control(ph, opts["initial_control"])
+            else:
+                control = ph.trim("options['initial_state']", state[4] * ph.mu)[1]
+        else:
+            state, control = ph.trim("options['initial_height_c']" if "initial_height_c"
+                                     in opts else "params", h0, gamma)
+            if "initial_control" in opts:
+                control = _check_control(ph, opts["initial_control"])
+            if ph.clearance_c(h0, state[2]) <= 0.0:
+                who = "options['initial_height_c']" if "initial_height_c" in opts else "params"
+                raise ValueError(f"{who}: the trim at h/c = {h0:g} puts the craft on the "
+                                 f"surface (check nose_ahead_of_cg_over_c and "
+                                 f"cg_to_trailing_edge_over_c)")
+        return Episode(state=state, control=control, targets_c=targets, gust_level=level,
+                       gust=gust)
+
+    def make_reward(self, B: Backend, ph: Physics) -> _Fn:
+        """``reward(e_c, ev, vs_mps, da2) -> r`` for a non-terminal step (generic)."""
+        raise NotImplementedError
+
+    def make_progress(self, B: Backend, ph: Physics) -> _Fn:
+        """``progress(e_c, vs_mps, t, term, trunc, m0, m1, m2) -> (m0, m1, m2, success)``."""
+        raise NotImplementedError
+
+    def memory_info(self, m0: Any, m1: Any, m2: Any) -> dict[str, Any]:
+        """Task-specific info entries from the success memory (generic)."""
+        return {}
+
+
+class HeightTask(Task):
+    """Hold a commanded height in the transition regime (WIGHeight-v0)."""
+
+    env_id = "WIGHeight-v0"
+    h_max_c = 4.0
+    default_gust_level = "moderate"
+    #: Height error (chords) at which the tracking reward has fallen to 1/2.
+    HEIGHT_SCALE_C = 0.1
+    #: Relative speed error at which the speed penalty saturates (weight W_SPEED).
+    SPEED_SCALE = 0.05
+    W_SPEED = 0.1
+    #: Weight of the action-change penalty ``(da_throttle^2 + da_elevator^2) / 8``.
+    W_ACTION = 0.05
+
+    def __init__(self, target_range_c: tuple[float, float] = (0.6, 1.8),
+                 initial_offset_c: float = 0.15, band_c: float = 0.1,
+                 hold_s: float = 20.0) -> None:
+        self.target_range_c = check_range_pair("target_range_c", target_range_c, 0.1, 3.0)
+        self.initial_offset_c = check_number("initial_offset_c", initial_offset_c, 0.0, 0.5)
+        self.band_c = check_number("band_c", band_c, 0.005, 1.0)
+        self.hold_s = check_number("hold_s", hold_s, 0.0, 1e5)
+
+    def configure(self, ph: Physics) -> None:
+        # Capped at the episode: a shortened episode keeps a reachable success.
+        self.hold_steps = min(round(self.hold_s / ph.dt_s), ph.episode_steps)
+        lo, hi = self.target_range_c
+        for h in (max(lo - self.initial_offset_c, 0.05), hi + self.initial_offset_c):
+            ph.check_start(h)
+
+    def settings(self) -> dict[str, Any]:
+        return {"target_range_c": self.target_range_c, "initial_offset_c": self.initial_offset_c,
+                "band_c": self.band_c, "hold_s": self.hold_s}
+
+    n_uniform = 2
+
+    def from_uniform(self, B: Backend, u: Sequence[Any]):
+        u0, u1 = u
+        lo, hi = self.target_range_c
+        target = lo + (hi - lo) * u0
+        h0 = B.maximum(target + (2.0 * u1 - 1.0) * self.initial_offset_c, 0.05)
+        return h0, (target,), 0.0 * u0
+
+    def make_reward(self, B: Backend, ph: Physics) -> _Fn:
+        minimum = B.minimum
+        inv_h = 1.0 / self.HEIGHT_SCALE_C
+        inv_v = 1.0 / self.SPEED_SCALE
+        w_v, w_a = self.W_SPEED, self.W_ACTION
+
+        def reward(e, ev, vs, da2):
+            x = e * inv_h
+            y = ev * inv_v
+            return 1.0 / (1.0 + x * x) - w_v * minimum(y * y, 1.0) - w_a * da2
+
+        return reward
+
+    def make_progress(self, B: Backend, ph: Physics) -> _Fn:
+        where, absf, not_ = B.where, B.abs, B.logical_not
+        band = self.band_c
+        hold = float(self.hold_steps)
+
+        def progress(e, vs, t, term, trunc, m0, m1, m2):
+            # m0 counts consecutive steps within the band.
+            m0 = where(absf(e) <= band, m0 + 1.0, 0.0)
+            success = trunc & not_(term) & (m0 >= hold)
+            return m0, m1, m2, success
+
+        return progress
+
+    def memory_info(self, m0, m1, m2):
+        return {"in_band_s": m0 * C.DT_S}
+
+
+class FlareTask(Task):
+    """Capture a ground-effect cruise height from a descent (WIGFlare-v0)."""
+
+    env_id = "WIGFlare-v0"
+    h_max_c = 7.0
+    # Light: at moderate the MIL-F-8785C headwind turbulence near the surface (sigma_u
+    # about 3 m/s, 12 % lift swings) makes a 0.2-chord capture a lottery.
+    default_gust_level = "light"
+    #: Height error (chords) at which the tracking reward ``1/(1 + |e|/s)`` is 1/2.
+    HEIGHT_SCALE_C = 0.2
+    #: Below ``NEAR_C`` chords above the target, sink beyond the capture limit is
+    #: penalised (weight W_SINK, saturating at twice the limit).
+    NEAR_C = 0.5
+    W_SINK = 0.3
+    W_ACTION = 0.05
+
+    def __init__(self, start_height_range_c: tuple[float, float] = (3.0, 5.0),
+                 target_range_c: tuple[float, float] = (0.2, 0.4),
+                 descent_deg_range: tuple[float, float] = (2.5, 3.5), band_c: float = 0.1,
+                 max_capture_sink_mps: float = 0.5) -> None:
+        self.start_height_range_c = check_range_pair("start_height_range_c",
+                                                     start_height_range_c, 1.0, 6.0)
+        self.target_range_c = check_range_pair("target_range_c", target_range_c, 0.1, 1.0)
+        self.descent_deg_range = check_range_pair("descent_deg_range", descent_deg_range,
+                                                  0.0, 10.0)
+        self.band_c = check_number("band_c", band_c, 0.02, 0.5)
+        self.max_capture_sink_mps = check_number("max_capture_sink_mps", max_capture_sink_mps,
+                                                 0.01, 10.0)
+        if self.start_height_range_c[0] <= self.target_range_c[1] + self.band_c:
+            raise ValueError("start_height_range_c must start above target_range_c + band_c, "
+                             f"got {start_height_range_c!r} and {target_range_c!r}")
+
+    def configure(self, ph: Physics) -> None:
+        for h in self.start_height_range_c:
+            for d in self.descent_deg_range:
+                ph.check_start(h, -math.radians(d))
+
+    def settings(self) -> dict[str, Any]:
+        return {"start_height_range_c": self.start_height_range_c,
+                "target_range_c": self.target_range_c,
+                "descent_deg_range": self.descent_deg_range, "band_c": self.band_c,
+                "max_capture_sink_mps": self.max_capture_sink_mps}
+
+    n_uniform = 3
+
+    def from_uniform(self, B: Backend, u: Sequence[Any]):
+        u0, u1, u2 = u
+        a, b = self.start_height_range_c
+        h0 = a + (b - a) * u0
+        a, b = self.target_range_c
+        target = a + (b - a) * u1
+        a, b = self.descent_deg_range
+        gamma = -(a + (b - a) * u2) * (math.pi / 180.0)
+        return h0, (target,), gamma
+
+    def make_reward(self, B: Backend, ph: Physics) -> _Fn:
+        minimum, maximum, absf, where = B.minimum, B.maximum, B.abs, B.where
+        inv_h = 1.0 / self.HEIGHT_SCALE_C
+        near = self.NEAR_C
+        s_ok = self.max_capture_sink_mps
+        inv_s = 1.0 / s_ok
+        w_s, w_a = self.W_SINK, self.W_ACTION
+
+        def reward(e, ev, vs, da2):
+            excess = minimum(maximum(-vs - s_ok, 0.0) * inv_s, 1.0)
+            return (1.0 / (1.0 + absf(e) * inv_h) - w_s * where(e < near, excess, 0.0)
+                    - w_a * da2)
+
+        return reward
+
+    def make_progress(self, B: Backend, ph: Physics) -> _Fn:
+        where, absf, not_ = B.where, B.abs, B.logical_not
+        band = self.band_c
+        s_max = self.max_capture_sink_mps
+
+        def progress(e, vs, t, term, trunc, m0, m1, m2):
+            # m0: captured (1.0) yet; m1: sink rate at capture (m/s); m2: left the band
+            # after capture (1.0).
+            in_band = absf(e) <= band
+            newly = (m0 < 0.5) & in_band
+            m1 = where(newly, -vs, m1)
+            m0 = where(newly, 1.0, m0)
+            m2 = where((m0 > 0.5) & not_(in_band), 1.0, m2)
+            success = trunc & not_(term) & (m0 > 0.5) & (m1 <= s_max) & (m2 < 0.5)
+            return m0, m1, m2, success
+
+        return progress
+
+    def memory_info(self, m0, m1, m2):
+        return {"captured": m0 > 0.5, "capture_sink_mps": m1, "left_band": m2 > 0.5}
+
+
+class ThrustAltitudeTask(Task):
+    """Step between ground-effect heights by throttle alone (WIGThrustAltitude-v0)."""
+
+    env_id = "WIGThrustAltitude-v0"
+    action_dim = 1
+    h_max_c = 2.0
+    # None: Fig. 3b is a deterministic step response, and throttle alone cannot reject
+    # the headwind turbulence (a PD throttle loop in "light" turbulence lasts ~6 s).
+    default_gust_level = "none"
+    #: Height error (chords) at which the tracking reward has fallen to 1/2.
+    HEIGHT_SCALE_C = 0.05
+    #: Weight of the throttle-change penalty ``da_throttle^2 / 4``.
+    W_ACTION = 0.05
+
+    def __init__(self, target_range_c: tuple[float, float] = (0.15, 0.45),
+                 step_range_c: tuple[float, float] = (0.05, 0.2), segment_s: float = 15.0,
+                 band_c: float = 0.05, settle_window_s: float = 5.0) -> None:
+        self.target_range_c = check_range_pair("target_range_c", target_range_c, 0.05, 1.0)
+        self.step_range_c = check_range_pair("step_range_c", step_range_c, 0.0, 0.95)
+        self.segment_s = check_number("segment_s", segment_s, 0.1, 1e5)
+        self.band_c = check_number("band_c", band_c, 0.005, 0.5)
+        self.settle_window_s = check_number("settle_window_s", settle_window_s, 0.0, 1e5)
+        if self.settle_window_s > self.segment_s:
+            raise ValueError(f"settle_window_s must be in [0, segment_s = {self.segment_s:g}], "
+                             f"got {settle_window_s!r}")
+
+    def configure(self, ph: Physics) -> None:
+        self.segment_steps = max(round(self.segment_s / ph.dt_s), 1)
+        self.n_segments = -(-ph.episode_steps // self.segment_steps)
+        self.window_steps = round(self.settle_window_s / ph.dt_s)
+        self.n_uniform = 1 + 2 * self.n_segments
+        for h in self.target_range_c:
+            ph.check_start(h)
+
+    def settings(self) -> dict[str, Any]:
+        return {"target_range_c": self.target_range_c, "step_range_c": self.step_range_c,
+                "segment_s": self.segment_s, "band_c": self.band_c,
+                "settle_window_s": self.settle_window_s}
+
+    def from_uniform(self, B: Backend, u: Sequence[Any]):
+        lo, hi = self.target_range_c
+        h0 = lo + (hi - lo) * u[0]
+        a, b = self.step_range_c
+        targets = []
+        h = h0
+        for j in range(self.n_segments):
+            step = a + (b - a) * u[1 + 2 * j]
+            up = u[2 + 2 * j] < 0.5
+            # Flip the direction when the step would leave the range, then clamp.
+            flip = (up & (h + step > hi)) | (B.logical_not(up) & (h - step < lo))
+            up = up ^ flip
+            h = B.minimum(B.maximum(B.where(up, h + step, h - step), lo), hi)
+            targets.append(h)
+        return h0, tuple(targets), 0.0 * u[0]
+
+    def make_reward(self, B: Backend, ph: Physics) -> _Fn:
+        inv_h = 1.0 / self.HEIGHT_SCALE_C
+        w_a = self.W_ACTION
+
+        def reward(e, ev, vs, da2):
+            x = e * inv_h
+            return 1.0 / (1.0 + x * x) - w_a * da2
+
+        return reward
+
+    def make_progress(self, B: Backend, ph: Physics) -> _Fn:
+        where, absf, not_, minimum = B.where, B.abs, B.logical_not, B.minimum
+        band = self.band_c
+        seg = self.segment_steps
+        last = self.n_segments - 1
+        win = self.window_steps
+
+        def progress(e, vs, t, term, trunc, m0, m1, m2):
+            # m0: 1.0 once the height was outside the band in a settle window.
+            end = (minimum(t // seg, last) + 1) * seg
+            bad = (t >= end - win) & (absf(e) > band)
+            m0 = where(bad, 1.0, m0)
+            success = trunc & not_(term) & (m0 < 0.5)
+            return m0, m1, m2, success
+
+        return progress
+
+    def memory_info(self, m0, m1, m2):
+        return {"missed_settle": m0 > 0.5}
+
+
+TASKS: dict[str, type[Task]] = {t.env_id: t for t in (HeightTask, FlareTask, ThrustAltitudeTask)}
+
+
+# -- the common per-step evaluation ----------------------------------------------------------
+
+
+def build_evaluator(ph: Physics, task: Task, B: Backend) -> _Fn:
+    """``evaluate(v, gam, th, q, z, thr, de, da2, h_ref, t, m0, m1, m2)``, generic.
+
+    Returns ``(obs, reward, terminated, truncated, contact, stalled, outside, success,
+    m0, m1, m2, clearance_c)`` with ``obs`` a tuple of the ten normalised components of
+    :data:`~wig_gym.envs.constants.OBS_NAMES`, not yet clipped to ``OBS_LIMIT`` (the
+    envs clip; clipping is exact, so doing it only when needed changes nothing). ``t``
+    is the step index of the new state (steps since reset).
+    """
+    sin, minimum, absf, where = B.sin, B.minimum, B.abs, B.where
+    p = ph.params
+    reward = task.make_reward(B, ph)
+    progress = task.make_progress(B, ph)
+    mu = ph.mu
+    v_ref = ph.v_ref
+    inv_tn = 1.0 / ph.t_n
+    vs_c = mu * inv_tn  # dz/dtau -> chords per second
+    chord = ph.chord
+    te, nose = ph.te_c, ph.nose_c
+    a_stall = p.alpha_stall
+    inv_lim = 1.0 / p.elevator_limit
+    h_max = task.h_max_c
+    v_lo = C.SPEED_RANGE_OVER_VREF[0] * v_ref
+    v_hi = C.SPEED_RANGE_OVER_VREF[1] * v_ref
+    g_lim, th_lim = C.FLIGHT_PATH_LIMIT_RAD, C.PITCH_LIMIT_RAD
+    q_lim, a_min = C.PITCH_RATE_LIMIT_RAD_S, C.ALPHA_MIN_RAD
+    n_steps = ph.episode_steps
+    term_r = C.TERMINAL_REWARD
+    o0, o1, o2, o3, o4, o5, o6, o7, o8, o9 = C.OBS_OFFSET
+    k0, k1, k2, k3, k4, k5, k6, k7, k8, k9 = (1.0 / s for s in C.OBS_SCALE)
+    # The normalisation below is written out for these constants (zero offsets and
+    # unit scales skipped: they would cost array passes in the vector env).
+    if (o0, o2, o3, o5, o7, o9, k1, k7, k9) != (0.0,) * 6 + (1.0,) * 3:  # pragma: no cover
+        raise RuntimeError("update build_evaluator's observation formulas to OBS_OFFSET "
+                           "and OBS_SCALE")
+
+    def evaluate(v, gam, th, q, z, thr, de, da2, h_ref, t, m0, m1, m2):
+        h = mu * z
+        e = h - h_ref
+        sth = sin(th)
+        low = minimum(h - te * sth, h + nose * sth)
+        alpha = th - gam
+        ev = (v - v_ref) / v_ref
+        q_s = q * inv_tn
+        vs = v * sin(gam) * vs_c
+        contact = low <= 0.0
+        stalled = alpha > a_stall
+        outside = ((h > h_max) | (v < v_lo) | (v > v_hi) | (absf(gam) > g_lim)
+                   | (absf(th) > th_lim) | (absf(q_s) > q_lim) | (alpha < a_min))
+        term = contact | stalled | outside
+        trunc = t >= n_steps
+        r = where(term, term_r, reward(e, ev, vs * chord, da2))
+        m0, m1, m2, success = progress(e, vs * chord, t, term, trunc, m0, m1, m2)
+        obs = (e * k0, h - o1, ev * k2, gam * k3, (th - o4) * k4, q_s * k5,
+               (alpha - o6) * k6, vs, (thr - o8) * k8, de * inv_lim)
+        return obs, r, term, trunc, contact, stalled, outside, success, m0, m1, m2, low
+
+    return evaluate
