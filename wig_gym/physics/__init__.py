@@ -28,7 +28,7 @@ from .linear import (
     root_locus,
     state_matrix,
 )
-from .params import X113, VehicleParams
+from .params import X113, X113_PROPELLER, VehicleParams
 from .table import HEIGHTS, TABLE1
 from .trim import Trim, trim
 
@@ -43,6 +43,7 @@ __all__ = [
     "STATE_NAMES",
     "TABLE1",
     "X113",
+    "X113_PROPELLER",
     "AeroTables",
     "Model",
     "RootLocus",

@@ -165,3 +165,8 @@ class VehicleParams:
 
 #: The default vehicle: an X-113-like ram-wing, identified in ``docs/model.md``.
 X113 = VehicleParams()
+
+#: The same craft with propeller-like thrust falling with speed (``k = 0.5``): its
+#: fixed-control limit cycle stays inside the transition regime as the note's Fig. 2a
+#: describes, at the price of a narrower linear instability band (docs/paper.md).
+X113_PROPELLER = VehicleParams(thrust_speed_slope=0.5)
