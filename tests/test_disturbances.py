@@ -279,9 +279,11 @@ def test_dryden_lag_autocorrelation_is_exact_at_coarse_step():
                                rtol=1e-9, atol=1e-12)
 
 
-def test_turbulence_tail_sees_wing_delayed():
+@pytest.mark.parametrize("span", [0.0, 3.16 * P.chord])
+def test_turbulence_tail_sees_wing_delayed(span):
+    """The tail sees the wing's w (span-averaged when span > 0) delayed by l_t / V."""
     dt = 0.05
-    _, out, vel = run_turbulence("moderate", dt, 3, 400, seed=7)
+    _, out, vel = run_turbulence("moderate", dt, 3, 400, seed=7, span_m=span)
     t = np.arange(400) * dt
     delay = L_T / V_REF_MPS
     late = t >= delay
@@ -401,6 +403,9 @@ def test_reset_clears_gusts_of_selected_envs_only():
         ({"scale_height_m": 1e4}, "scale_height_m"),
         ({"scale_height_m": -1.0}, "scale_height_m"),
         ({"speed_ref_mps": 0.0}, "speed_ref_mps"),
+        ({"span_m": -1.0}, "span_m"),
+        ({"span_m": float("nan")}, "span_m"),
+        ({"level": "none", "span_m": -1.0}, "span_m"),
     ],
 )
 def test_constructor_rejects_bad_inputs(kwargs, name):
@@ -446,3 +451,108 @@ def test_step_and_helpers_reject_bad_inputs():
         triangular_profile([0.0], -1.0)
     with pytest.raises(ValueError, match="gradient_distance"):
         one_minus_cosine_profile([0.0], float("nan"))
+
+
+# -- span averaging ----------------------------------------------------------------------------
+SPAN = 3.16 * P.chord  # X-113: 5.89 m
+T_B = 4 * SPAN / (math.pi * V_REF_MPS)  # span-averaging time constant, s
+
+
+def span_filter_gain2(omega, t_b=T_B):
+    """|1 / (1 + T_b j omega)|^2."""
+    return 1.0 / (1.0 + (t_b * np.asarray(omega)) ** 2)
+
+
+def span_averaged_variance(sigma, length, t_b=T_B, speed=V_REF_MPS):
+    """int_0^inf Phi_w(omega) / (1 + (T_b omega)^2) d omega, by quadrature in Hz."""
+    def integrand(f):
+        return (dryden_w_psd_one_sided_hz(f, sigma, length, speed)
+                * span_filter_gain2(2 * np.pi * f, t_b))
+
+    val, _ = integrate.quad(integrand, 0, np.inf, limit=400)
+    return val
+
+
+def test_span_time_constant_and_sigma_reduction_at_the_default_vehicle():
+    assert SPAN == pytest.approx(5.89, abs=0.01)
+    for level in ("light", "moderate", "severe"):
+        tb = DrydenDiscrete.build(level, V_REF_MPS, 0.1, span_m=SPAN)
+        sc = dryden_scales(level, 0.0)
+        assert tb.T_b == pytest.approx(T_B, rel=1e-12)
+        assert tb.T_b == pytest.approx(0.30, abs=0.01)
+        var = span_averaged_variance(sc.sigma_w, sc.length_w)
+        assert tb.sigma_w_eff == pytest.approx(math.sqrt(var), rel=1e-6)
+        assert 0.4 < tb.sigma_reduction < 0.5
+        assert tb.sigma_reduction == pytest.approx(tb.sigma_w_eff / sc.sigma_w)
+        assert tb.k == 4 and tb.c_w.tolist() == [0.0, 0.0, 1.0, 0.0]
+        # the span filter does not feed back into the Dryden states; w and u uncoupled
+        assert tb.phi[0, 2] == 0.0 and tb.phi[1, 2] == 0.0
+        assert not tb.phi[:3, 3].any() and not tb.phi[3, :3].any()
+        assert not tb.chol_qd[:3, 3].any() and not tb.chol_qd[3, :3].any()
+        np.testing.assert_array_equal(np.triu(tb.chol_qd, 1), 0.0)
+    assert DrydenDiscrete.build("light", V_REF_MPS, 0.1, longitudinal=False, span_m=SPAN).k == 3
+
+
+def test_span_zero_is_the_point_gust():
+    old = DrydenDiscrete.build("moderate", V_REF_MPS, 0.1)
+    new = DrydenDiscrete.build("moderate", V_REF_MPS, 0.1, span_m=0.0)
+    for name in ("phi", "chol_qd", "chol_p", "c_w", "c_u", "a", "p"):
+        np.testing.assert_array_equal(getattr(old, name), getattr(new, name))
+    assert new.k == 3 and new.T_b == 0.0 and new.span_m == 0.0
+    assert new.sigma_w_eff == pytest.approx(dryden_scales("moderate", 0.0).sigma_w, rel=1e-9)
+    assert Disturbances(P, 1, 0.1, "moderate").noise_dim == 3
+    assert Disturbances(P, 1, 0.1, "moderate", span_m=SPAN).noise_dim == 4
+    _, a, _ = run_turbulence("light", 0.1, 2, 50, seed=9)
+    _, b, _ = run_turbulence("light", 0.1, 2, 50, seed=9, span_m=0.0)
+    np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("span", [-1.0, float("nan"), float("inf")])
+def test_span_rejects_bad_values(span):
+    with pytest.raises(ValueError, match="span_m"):
+        DrydenDiscrete.build("light", V_REF_MPS, 0.1, span_m=span)
+
+
+@pytest.mark.parametrize("dt", [0.02, 0.1])
+def test_span_averaged_sample_variance(dt):
+    _, _, vel = run_turbulence("moderate", dt, 64, 8192 if dt < 0.05 else 4096, seed=11,
+                               span_m=SPAN)
+    sc = dryden_scales("moderate", 0.0)
+    var = span_averaged_variance(sc.sigma_w, sc.length_w)
+    assert var < 0.25 * sc.sigma_w**2
+    assert np.var(vel[..., 0]) == pytest.approx(var, rel=0.10)
+    assert np.var(vel[..., 2]) == pytest.approx(sc.sigma_u**2, rel=0.10)  # u unchanged
+    assert abs(np.mean(vel[..., 0])) < 0.05 * math.sqrt(var)
+
+
+@pytest.mark.parametrize("dt", [1e-3, 1.0, 30.0])
+def test_span_discretisation_keeps_stationary_variance_at_any_step(dt):
+    tb = DrydenDiscrete.build("moderate", V_REF_MPS, dt, span_m=SPAN)
+    sc = dryden_scales("moderate", 0.0)
+    p = tb.phi @ tb.p @ tb.phi.T + tb.chol_qd @ tb.chol_qd.T
+    var = span_averaged_variance(sc.sigma_w, sc.length_w)
+    assert tb.c_w @ p @ tb.c_w == pytest.approx(var, rel=1e-7)
+    assert tb.c_u @ p @ tb.c_u == pytest.approx(sc.sigma_u**2, rel=1e-8)
+
+
+def test_span_averaged_w_welch_psd_matches_theory():
+    dt, n_envs, n_steps, nperseg = 0.02, 64, 8192, 1024
+    _, _, vel = run_turbulence("severe", dt, n_envs, n_steps, seed=13, span_m=SPAN)
+    w = vel[..., 0].T  # (envs, time)
+    f, pxx = signal.welch(w, fs=1 / dt, nperseg=nperseg, detrend=False, axis=-1)
+    pxx = pxx.mean(axis=0)
+    sc = dryden_scales("severe", 0.0)
+    fs = 1 / dt
+    k = np.arange(-4000, 4001)[:, None]  # sampled process: sum of the aliases
+    fa = np.abs(f[None, :] + k * fs)
+    theory = (dryden_w_psd_one_sided_hz(fa, sc.sigma_w, sc.length_w, V_REF_MPS)
+              * span_filter_gain2(2 * np.pi * fa)).sum(axis=0)
+    sel = slice(1, -1)  # DC and Nyquist bins have half the degrees of freedom
+    ratio = pxx[sel] / theory[sel]
+    n_seg = n_envs * (2 * n_steps // nperseg - 1)
+    tol = 6.0 / math.sqrt(n_seg)  # 6 sigma per bin (overlap makes it a bit wider than 1/sqrt)
+    assert np.all(abs(ratio - 1) < tol), (ratio.min(), ratio.max(), tol)
+    assert abs(ratio.mean() - 1) < 0.02
+    # the point-gust spectrum is clearly rejected at high frequency
+    point = dryden_w_psd_one_sided_hz(fa, sc.sigma_w, sc.length_w, V_REF_MPS).sum(axis=0)
+    assert np.all(pxx[f > 5.0] < 0.2 * point[f > 5.0])

@@ -18,6 +18,7 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+from scipy import integrate
 
 import wig_gym  # noqa: F401  (registers the envs)
 from wig_gym.envs import OBS_OFFSET, OBS_SCALE, FlareTask
@@ -412,19 +413,37 @@ def test_same_seed_same_episodes_including_gusts(env_id):
     assert a[0][1]["gust_w_mps"] != c[0][1]["gust_w_mps"]
 
 
+def span_averaged_sigma_w(sigma_w: float) -> float:
+    """RMS of the Dryden w (L_w = 10 ft) through 1/(1 + T_b s), T_b = 4 b/(pi V), b = 3.16 c:
+    sqrt(int_0^inf Phi_w(omega) / (1 + (T_b omega)^2) d omega)."""
+    v = V_REF * V_N
+    bw = 10.0 * 0.3048 / v
+    t_b = 4.0 * 3.16 * CHORD / (math.pi * v)
+
+    def spectrum(omega):
+        x2 = (bw * omega) ** 2
+        return (sigma_w**2 * bw / math.pi * (1 + 3 * x2) / (1 + x2) ** 2
+                / (1 + (t_b * omega) ** 2))
+
+    var, _ = integrate.quad(spectrum, 0.0, np.inf, limit=200)
+    return math.sqrt(var)
+
+
 @pytest.mark.parametrize("level,w20_kt", [("light", 15.0), ("moderate", 30.0),
                                           ("severe", 45.0)])
 def test_turbulence_intensity(level, w20_kt):
     """MIL-F-8785C low altitude at the 10 ft clamp: sigma_w = 0.1 W20, sigma_u =
-    sigma_w / (0.177 + 0.000823 * 10)^0.4; the reset state is stationary."""
+    sigma_w / (0.177 + 0.000823 * 10)^0.4; the envs' w is span-averaged (about 0.43
+    sigma_w at the X-113); the reset state is stationary."""
     env = make("WIGHeight-v0", gust_level=level).unwrapped
     w, u = [], []
     for seed in range(1500):
         _, i = env.reset(seed=seed)
         w.append(i["gust_w_mps"])
         u.append(i["gust_u_mps"])
-    sigma_w = 0.1 * w20_kt * 1852.0 / 3600.0
-    sigma_u = sigma_w / (0.177 + 0.000823 * 10.0) ** 0.4
+    sigma_w = span_averaged_sigma_w(0.1 * w20_kt * 1852.0 / 3600.0)
+    assert 0.4 < sigma_w / (0.1 * w20_kt * 1852.0 / 3600.0) < 0.5
+    sigma_u = 0.1 * w20_kt * 1852.0 / 3600.0 / (0.177 + 0.000823 * 10.0) ** 0.4
     assert np.std(w) == pytest.approx(sigma_w, rel=0.07)
     assert np.std(u) == pytest.approx(sigma_u, rel=0.07)
     assert abs(np.mean(w)) < 0.1 * sigma_w

@@ -75,13 +75,17 @@ PITCH_RATE_LIMIT_RAD_S = 1.5
 #: Smallest allowed angle of attack (rad, about -11.5 deg); the stall bounds it above.
 ALPHA_MIN_RAD = -0.2
 
+#: Wing span over chord, for the span averaging of the vertical turbulence: the X-113's
+#: span of 5.89 m over the 1.864 m chord.
+SPAN_OVER_C = 3.16
+
 #: Reward of the step on which an episode terminates (contact, stall, envelope).
 TERMINAL_REWARD = -1.0
 
 #: Heights of the transition regime of the note (P-branch unstable), in chords.
 TRANSITION_BAND_C: tuple[float, float] = (0.5, 2.0)
 
-#: Standard normals pre-drawn per env and refill (turbulence noise), rows of 3.
+#: Standard normals pre-drawn per env and refill (turbulence noise), rows of 4.
 NOISE_BLOCK_STEPS = 64
 
 #: Steps of (time, height) kept for rendering (only when a render mode is set).

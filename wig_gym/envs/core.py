@@ -22,6 +22,8 @@ from wig_gym.physics import X113, VehicleParams, get_model
 
 from . import constants as C
 from .gusts import (
+    N_NOISE,
+    N_STEP_FIELDS,
     gust_parameters,
     make_discrete_gust,
     make_gust_input,
@@ -281,15 +283,15 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
         self._ep_level = ep.gust_level
         self._turb_on = ep.gust_level != "none"
         coef = turbulence_coefficients(self.params, ep.gust_level)
-        self._tc = coef[:12]
+        self._tc = coef[:N_STEP_FIELDS]
         self._turb_init, self._turb_step = make_turbulence(coef)
         w = wt = u = 0.0
         if self._turb_on:
-            self._noise = rng.standard_normal((C.NOISE_BLOCK_STEPS, 3)).ravel().tolist()
-            self._cur = 3
-            e0, e1, e2 = self._noise[0:3]
-            s0, s1, s2, w, u = self._turb_init(e0, e1, e2)
-            self._s = (s0, s1, s2)
+            self._noise = rng.standard_normal((C.NOISE_BLOCK_STEPS, N_NOISE)).ravel().tolist()
+            self._cur = N_NOISE
+            e0, e1, e2, e3 = self._noise[0:N_NOISE]
+            s0, s1, s2, s3, w, u = self._turb_init(e0, e1, e2, e3)
+            self._s = (s0, s1, s2, s3)
             self._hist = (w,) * (self._lag_m + 2)
             wt = self._lag_1f * w + self._lag_f * w
         self._gust_on = ep.gust is not None
@@ -341,18 +343,20 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
             nz = self._noise
             if c == len(nz):
                 nz = self._noise = self.np_random.standard_normal(
-                    (C.NOISE_BLOCK_STEPS, 3)).ravel().tolist()
+                    (C.NOISE_BLOCK_STEPS, 4)).ravel().tolist()  # 4 = N_NOISE
                 c = 0
-            self._cur = c + 3
-            s0, s1, s2 = self._s
-            p00, p01, p10, p11, p22, f00, f10, f11, f22, cw0, cw1, cu2 = self._tc
+            self._cur = c + 4
+            s0, s1, s2, s3 = self._s
+            (p00, p01, p10, p11, p20, p21, p22, p33, f00, f10, f11, f20, f21, f22, f33,
+             cu3) = self._tc
             e0 = nz[c]
+            e1 = nz[c + 1]
             n0 = p00 * s0 + p01 * s1 + f00 * e0
-            n1 = p10 * s0 + p11 * s1 + f10 * e0 + f11 * nz[c + 1]
-            n2 = p22 * s2 + f22 * nz[c + 2]
-            self._s = (n0, n1, n2)
-            w = cw0 * n0 + cw1 * n1
-            u = cu2 * n2
+            n1 = p10 * s0 + p11 * s1 + f10 * e0 + f11 * e1
+            w = p20 * s0 + p21 * s1 + p22 * s2 + f20 * e0 + f21 * e1 + f22 * nz[c + 2]
+            n3 = p33 * s3 + f33 * nz[c + 3]
+            self._s = (n0, n1, w, n3)
+            u = cu3 * n3
             hist = self._hist = (w, *self._hist[:-1])
             m = self._lag_m
             wt = self._lag_1f * hist[m] + self._lag_f * hist[m + 1]

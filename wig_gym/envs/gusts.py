@@ -6,10 +6,15 @@ with code generic over Python floats and NumPy arrays, so that a single env (flo
 about a microsecond per step) and the vector env (arrays over envs) produce
 bit-identical gust inputs from the same standard normals:
 
-* turbulence: the filter state ``s`` (``w``: 2 states, ``u``: 1 state) advances as
-  ``s <- Phi s + F e`` with ``e`` three standard normals per step, ``w = c_w . s``,
+* turbulence: the filter state ``s`` (``w``: 3 states, the Dryden filter's 2 and the
+  span-averaging filter's 1; ``u``: 1 state) advances as ``s <- Phi s + F e`` with
+  ``e`` four standard normals per step, ``w = s2`` (the span-averaged vertical gust),
   ``u = c_u . s``; at reset ``s`` is drawn from its stationary distribution. The
   tail sees ``w`` delayed by ``l_t / V_ref``, linearly interpolated between steps.
+  Span averaging (an approximation, see :class:`~wig_gym.physics.disturbances.
+  DrydenDiscrete`): the point Dryden ``w`` through ``1/(1 + T_b s)``, ``T_b = 4 b /
+  (pi V_ref)``, ``b = SPAN_OVER_C * chord``, because at WIG heights ``L_w`` is clamped
+  to 3.05 m, shorter than the span, and a point gust overstates the wing's response.
   At WIG heights the Dryden scale lengths are clamped (constant), and the time scales
   use the constant reference speed, so nothing here depends on the craft's state.
 * discrete gust: a frozen spatial profile met by the wing at the c.g. position
@@ -33,34 +38,55 @@ from wig_gym.physics.disturbances import DrydenDiscrete
 from . import constants as C
 from .tasks import Backend, GustEvent
 
-#: Names of the 16 turbulence coefficients, in the order of :func:`turbulence_coefficients`.
+#: Names of the 23 turbulence coefficients, in the order of :func:`turbulence_coefficients`.
+#: State ``(s0, s1, s2, s3)``: Dryden ``w`` filter (s0, s1), span filter (s2 = ``w``), ``u``
+#: filter (s3). The first 16 are all the per-step update needs.
 TURBULENCE_FIELDS: tuple[str, ...] = (
-    "p00", "p01", "p10", "p11", "p22",  # Phi (block diagonal: w filter 2x2, u filter 1x1)
-    "f00", "f10", "f11", "f22",  # F = chol(Q_d), lower triangular
-    "cw0", "cw1", "cu2",  # outputs w = c_w . s, u = c_u . s (m/s)
-    "cp00", "cp10", "cp11", "cp22",  # chol of the stationary covariance (reset draw)
+    "p00", "p01", "p10", "p11", "p20", "p21", "p22", "p33",  # Phi (w block lower: p02 = p12 = 0)
+    "f00", "f10", "f11", "f20", "f21", "f22", "f33",  # F = chol(Q_d), lower triangular
+    "cu3",  # u = cu3 s3 (m/s); w = s2 (m/s)
+    "cp00", "cp10", "cp11", "cp20", "cp21", "cp22", "cp33",  # chol of the stationary cov.
 )
-N_NOISE = 3
+#: Coefficients the per-step update reads (a prefix of :data:`TURBULENCE_FIELDS`).
+N_STEP_FIELDS = 16
+#: Standard normals per step (and at reset) with turbulence on.
+N_NOISE = 4
 _MIN_AIRSPEED_ND = 1e-3
+
+
+def span_m(params: VehicleParams) -> float:
+    """Span (m) of the span-averaging filter: ``SPAN_OVER_C * chord``."""
+    return C.SPAN_OVER_C * params.chord
+
+
+@lru_cache(maxsize=64)
+def turbulence_filter(params: VehicleParams, level: str) -> DrydenDiscrete:
+    """The envs' Dryden filter of ``level`` (not ``none``): at the env step, reference
+    speed, 10 ft scales, with ``u`` and span averaging at :func:`span_m`."""
+    return DrydenDiscrete.build(level, speed_mps=params.v_ref * params.v_n, dt_s=C.DT_S,
+                                height_m=0.0, longitudinal=True, span_m=span_m(params))
 
 
 @lru_cache(maxsize=64)
 def turbulence_coefficients(params: VehicleParams, level: str) -> tuple[float, ...]:
-    """The Dryden filter of ``level`` at the env step, as 16 floats (zeros for ``none``)."""
+    """The Dryden filter of ``level`` at the env step, as 23 floats (zeros for ``none``)."""
     if level == "none":
         return (0.0,) * len(TURBULENCE_FIELDS)
-    d = DrydenDiscrete.build(level, speed_mps=params.v_ref * params.v_n, dt_s=C.DT_S,
-                             height_m=0.0, longitudinal=True)
-    phi, f, p = d.phi, d.chol_qd, d.chol_p
+    d = turbulence_filter(params, level)
+    phi, f, p, cw, cu = d.phi, d.chol_qd, d.chol_p, d.c_w, d.c_u
     # The generic update below writes out only the structurally nonzero terms.
-    zeros = [phi[0, 2], phi[1, 2], phi[2, 0], phi[2, 1], f[0, 1], f[0, 2], f[1, 2], f[2, 0],
-             f[2, 1], p[0, 1], p[0, 2], p[1, 2], p[2, 0], p[2, 1], d.c_w[2], d.c_u[0],
-             d.c_u[1]]
-    if d.k != N_NOISE or any(z != 0.0 for z in zeros):  # pragma: no cover - module contract
+    zeros = [phi[0, 2], phi[1, 2], f[0, 1], f[0, 2], f[1, 2], p[0, 1], p[0, 2], p[1, 2],
+             cw[0], cw[1], cw[3], cu[0], cu[1], cu[2]]
+    for i in range(3):  # w block and u block do not couple
+        zeros += [phi[i, 3], phi[3, i], f[i, 3], f[3, i], p[i, 3], p[3, i]]
+    if (d.k != N_NOISE or cw[2] != 1.0
+            or any(z != 0.0 for z in zeros)):  # pragma: no cover - module contract
         raise RuntimeError("unexpected Dryden filter structure from wig_gym.physics."
-                           "disturbances; the envs expect block-diagonal w (2) and u (1)")
-    vals = (phi[0, 0], phi[0, 1], phi[1, 0], phi[1, 1], phi[2, 2], f[0, 0], f[1, 0], f[1, 1],
-            f[2, 2], d.c_w[0], d.c_w[1], d.c_u[2], p[0, 0], p[1, 0], p[1, 1], p[2, 2])
+                           "disturbances; the envs expect a lower block-triangular w block "
+                           "(3 states, w = s2) and a separate u state")
+    vals = (phi[0, 0], phi[0, 1], phi[1, 0], phi[1, 1], phi[2, 0], phi[2, 1], phi[2, 2],
+            phi[3, 3], f[0, 0], f[1, 0], f[1, 1], f[2, 0], f[2, 1], f[2, 2], f[3, 3], cu[3],
+            p[0, 0], p[1, 0], p[1, 1], p[2, 0], p[2, 1], p[2, 2], p[3, 3])
     return tuple(float(x) for x in vals)
 
 
@@ -74,24 +100,26 @@ def tail_lag(params: VehicleParams) -> tuple[int, float]:
 def make_turbulence(c: tuple[Any, ...]) -> tuple[Callable[..., Any], Callable[..., Any]]:
     """``(init, step)`` for coefficients ``c`` (floats, or arrays over envs), generic.
 
-    ``init(e0, e1, e2) -> (s0, s1, s2, w, u)`` and
-    ``step(s0, s1, s2, e0, e1, e2) -> (s0, s1, s2, w, u)``: the outputs are those of
-    the new state.
+    ``init(e0, e1, e2, e3) -> (s0, s1, s2, s3, w, u)`` and
+    ``step(s0, s1, s2, s3, e0, e1, e2, e3) -> (s0, s1, s2, s3, w, u)``: the outputs
+    are those of the new state (``w = s2``, span-averaged).
     """
-    (p00, p01, p10, p11, p22, f00, f10, f11, f22, cw0, cw1, cu2, cp00, cp10, cp11,
-     cp22) = c
+    (p00, p01, p10, p11, p20, p21, p22, p33, f00, f10, f11, f20, f21, f22, f33, cu3,
+     cp00, cp10, cp11, cp20, cp21, cp22, cp33) = c
 
-    def init(e0, e1, e2):
+    def init(e0, e1, e2, e3):
         s0 = cp00 * e0
         s1 = cp10 * e0 + cp11 * e1
-        s2 = cp22 * e2
-        return s0, s1, s2, cw0 * s0 + cw1 * s1, cu2 * s2
+        s2 = cp20 * e0 + cp21 * e1 + cp22 * e2
+        s3 = cp33 * e3
+        return s0, s1, s2, s3, s2, cu3 * s3
 
-    def step(s0, s1, s2, e0, e1, e2):
+    def step(s0, s1, s2, s3, e0, e1, e2, e3):
         n0 = p00 * s0 + p01 * s1 + f00 * e0
         n1 = p10 * s0 + p11 * s1 + f10 * e0 + f11 * e1
-        n2 = p22 * s2 + f22 * e2
-        return n0, n1, n2, cw0 * n0 + cw1 * n1, cu2 * n2
+        n2 = p20 * s0 + p21 * s1 + p22 * s2 + f20 * e0 + f21 * e1 + f22 * e2
+        n3 = p33 * s3 + f33 * e3
+        return n0, n1, n2, n3, n2, cu3 * n3
 
     return init, step
 

@@ -32,6 +32,7 @@ from wig_gym.physics import X113, VehicleParams, get_model
 from . import constants as C
 from .core import _DEG, _STEPS_PER_S, WIGEnv, WIGFlareEnv, WIGHeightEnv, WIGThrustAltitudeEnv
 from .gusts import (
+    N_NOISE,
     TURBULENCE_FIELDS,
     gust_parameters,
     make_discrete_gust,
@@ -124,10 +125,10 @@ class WIGVectorEnv(VectorEnv):
         self._h_ref = np.zeros(n)
         self._m = np.zeros((3, n))
         self._tc = np.zeros((len(TURBULENCE_FIELDS), n))
-        self._s = np.zeros((3, n))
+        self._s = np.zeros((N_NOISE, n))
         self._hist = [np.zeros(n) for _ in range(self._lag_m + 2)]
         self._turb_on = np.zeros(n, dtype=bool)
-        self._noise = np.zeros((n, C.NOISE_BLOCK_STEPS, 3))
+        self._noise = np.zeros((n, C.NOISE_BLOCK_STEPS, N_NOISE))
         self._row0 = np.arange(n) * C.NOISE_BLOCK_STEPS
         self._cur = np.ones(n, dtype=np.intp)
         self._gp = np.zeros((6, n))
@@ -151,7 +152,7 @@ class WIGVectorEnv(VectorEnv):
     # -- construction helpers ------------------------------------------------------------
     def _build(self) -> None:
         # Views and closures: rebuilt after unpickling so that they alias the new arrays.
-        self._noise_flat = self._noise.reshape(self.num_envs * C.NOISE_BLOCK_STEPS, 3)
+        self._noise_flat = self._noise.reshape(self.num_envs * C.NOISE_BLOCK_STEPS, N_NOISE)
         self._turb_inits: dict[str, Any] = {}
         self._model = get_model(self.params)
         self._eval = build_evaluator(self.physics, self.task, ARRAY)
@@ -280,8 +281,8 @@ class WIGVectorEnv(VectorEnv):
                     turbulence_coefficients(self.params, self._level))[0]
         else:
             init = make_turbulence(tuple(tc))[0]
-        s0, s1, s2, w, u_ = init(e[0], e[1], e[2])
-        self._s[:, ids] = (s0, s1, s2)
+        s0, s1, s2, s3, w, u_ = init(e[0], e[1], e[2], e[3])
+        self._s[:, ids] = (s0, s1, s2, s3)
         for h in self._hist:
             h[ids] = w
         wt = (1.0 - self._lag_f) * w + self._lag_f * w
@@ -406,8 +407,9 @@ class WIGVectorEnv(VectorEnv):
         e = self._noise_flat.take(self._row0 + np.minimum(cur, b - 1), axis=0).T.copy()
         cur += 1
         sv = self._s
-        s0, s1, s2, w, u = self._turb_step(sv[0], sv[1], sv[2], e[0], e[1], e[2])
-        sv[0], sv[1], sv[2] = s0, s1, s2
+        s0, s1, s2, s3, w, u = self._turb_step(sv[0], sv[1], sv[2], sv[3], e[0], e[1], e[2],
+                                                e[3])
+        sv[0], sv[1], sv[2], sv[3] = s0, s1, s2, s3
         hist = self._hist = [w, *self._hist[:-1]]
         m = self._lag_m
         wt = (1.0 - self._lag_f) * hist[m] + self._lag_f * hist[m + 1]

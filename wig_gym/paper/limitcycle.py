@@ -4,21 +4,28 @@ The note: "Within this transition regime a stable trimmed flight is not possible
 At these heights the WIG will limit-cycle oscillate both in height and pitch
 motion (Fig. 2a)." Here: trim at ``h/c = 1`` (inside the linear P-branch
 instability band of Fig. 1), disturb the height by ``+0.05`` chord, hold the
-controls, and integrate until the oscillation stops changing.
+controls, and integrate until the oscillation stops changing. Two vehicles, side by
+side in every panel (``VEHICLES``):
 
-What it finds with the default vehicle (``python -m wig_gym.paper limitcycle``
-prints the numbers): the disturbance grows into a bounded, attracting limit cycle
-(an outside start converges onto the same cycle) with no surface contact, but the
-cycle is far larger than the transition regime. It is a phugoid that bounces off
-the ground cushion: most of its time is spent above ``2 c`` where the phugoid is
-only lightly damped. The investigation measured here:
+* the default ``X113`` (thrust independent of speed, ``k = 0``; it reproduces Fig. 1's
+  band 0.55-1.81 c): the disturbance grows into a bounded, attracting limit cycle
+  (an outside start converges onto the same cycle) with no surface contact, but the
+  cycle is far larger than the transition regime. It is a phugoid that bounces off
+  the ground cushion: most of its time is spent above ``2 c`` where the phugoid is
+  only lightly damped;
+* ``X113_PROPELLER`` (``k = 0.5``, propeller-like thrust falling with speed): the
+  cycle stays inside the transition regime, as the note describes, but the linear
+  band of Fig. 1 narrows (the trade-off, in ``docs/paper.md``).
+
+The investigation measured for each (``python -m wig_gym.paper limitcycle`` prints it):
 
 * ``cycle_damping``: the cycle-to-cycle growth of the height oscillation as an
   effective damping ratio against amplitude (a measured describing function);
   at small amplitude it must equal the linear P-branch damping at ``h0``.
 * ``quasi_static_sigma``: the local linear P-branch real part ``sigma_P(h)``
   averaged over the time the cycle spends at each height. If the cycle were a
-  balance of local linear damping this would be ~0; it is not (see docs/paper.md).
+  balance of local linear damping this would be ~0; for the default it is not
+  (see docs/paper.md).
 * ``sensitivity``: the cycle's height range against the thrust law's speed
   slope ``k`` (a propeller-like ``k > 0`` damps the phugoid): the size of the cycle
   is set by how much phugoid damping there is outside the unstable band.
@@ -35,6 +42,7 @@ import numpy as np
 
 from ..physics import (
     X113,
+    X113_PROPELLER,
     Trim,
     VehicleParams,
     paper_state_matrix,
@@ -45,7 +53,7 @@ from ..physics import (
 from .rootlocus import HEIGHTS as ROOTLOCUS_HEIGHTS
 from .sim import Trajectory, local_extrema, save_png, simulate
 
-H0 = 1.0  # trim height, chords: inside the linear P-branch band 0.58-1.71
+H0 = 1.0  # trim height, chords: inside the linear P-branch band of both vehicles
 DH0 = 0.05  # initial height disturbance, chords
 OUTSIDE_DV = 0.15  # speed disturbance (v_n) that starts the run outside the cycle
 T_END_S = 2500.0  # the default cycle settles after ~1000 s; 2500 s leaves 100 cycles
@@ -55,7 +63,13 @@ SLOPES = (0.0, 0.2, 0.4, 0.5, 0.6, 0.95)  # thrust speed slopes for the sensitiv
 #: The other two (mu, i_y/c, k) of docs/identify.md that meet all four Fig. 1 conclusions.
 OTHER_CANDIDATES = ({"mu": 25.0, "iy_over_c": 1.3, "thrust_speed_slope": 0.5},
                     {"mu": 60.0, "iy_over_c": 0.7, "thrust_speed_slope": 0.0})
-WHAT_IF_SLOPE = 0.5  # the thrust law whose cycle stays within 0.5 < h/c < 2
+WHAT_IF_SLOPE = X113_PROPELLER.thrust_speed_slope  # its cycle stays within 0.5 < h/c < 2
+#: The two vehicles of the figure: name -> (params, run length in s, plot colour). The
+#: propeller's cycle grows slowly (zeta -0.005 at h/c = 1) and settles after ~2300 s.
+VEHICLES: dict[str, tuple[VehicleParams, float, str]] = {
+    "X113": (X113, T_END_S, "tab:blue"),
+    "X113_PROPELLER": (X113_PROPELLER, 5000.0, "tab:red"),
+}
 SENS_T_END_S = 8000.0  # near k = 0.6 the growth is slow: that cycle settles after ~5500 s
 SIGMA_HEIGHTS = np.geomspace(0.08, 12.0, 60)  # where sigma_P(h) is tabulated
 
@@ -199,7 +213,8 @@ def phugoid_damping_causes(params: VehicleParams = X113, h: float = 10.0) -> dic
 
 
 def what_if(params: VehicleParams = X113, k: float = WHAT_IF_SLOPE) -> dict[str, Any]:
-    """The other figures' claims with the what-if thrust slope (not the default)."""
+    """The other figures' claims with the thrust slope ``k`` (by default that of
+    ``X113_PROPELLER``; the other figures themselves use the default ``X113``)."""
     from . import flare, rootlocus, steps
 
     p = dataclasses.replace(params, thrust_speed_slope=k)
@@ -250,103 +265,157 @@ def sensitivity(params: VehicleParams = X113, slopes: tuple[float, ...] = SLOPES
     return rows
 
 
-def make(out_dir: Path, params: VehicleParams = X113) -> dict[str, Any]:
+def vehicle(params: VehicleParams = X113, t_end_s: float = T_END_S
+            ) -> tuple[dict[str, Any], Trajectory, Trajectory]:
+    """One vehicle's Fig. 2a numbers (``measure``, its Fig. 1 band and an outside start
+    that must end on the same cycle), with the inside and outside runs."""
+    res = measure(params, t_end_s=t_end_s)
+    res["thrust_speed_slope"] = params.thrust_speed_slope
+    res["P_unstable_band"] = unstable_band(params)
+    _, tr = run(params, t_end_s=t_end_s)
+    _, tro = run(params, dh=0.0, dv=OUTSIDE_DV, t_end_s=t_end_s)
+    res["outside_start"] = {"dv": OUTSIDE_DV, **{k: v for k, v in cycle_summary(tro).items()
+                                                 if k in ("h_min", "h_max", "period_s",
+                                                          "settle_time_s")},
+                            "first_60s_h_range": [float(tro.h[tro.t < 60].min()),
+                                                  float(tro.h[tro.t < 60].max())],
+                            "h_low_min_whole_run": float(tro.h_low.min())}
+    return res, tr, tro
+
+
+def _log_heights(a: Any, axis: str) -> None:
+    """Log scale with plain height labels (0.1, 0.2, 0.5, 1, 2, 5, 10)."""
+    from matplotlib.ticker import FixedLocator, NullFormatter, NullLocator, ScalarFormatter
+
+    ax_ = a.yaxis if axis == "y" else a.xaxis
+    (a.set_yscale if axis == "y" else a.set_xscale)("log")
+    ax_.set_major_locator(FixedLocator([0.02, 0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10]))
+    ax_.set_major_formatter(ScalarFormatter())
+    ax_.set_minor_locator(NullLocator())
+    ax_.set_minor_formatter(NullFormatter())
+
+
+def make(out_dir: Path,
+         vehicles: dict[str, tuple[VehicleParams, float, str]] | None = None) -> dict[str, Any]:
+    """Both vehicles of ``VEHICLES`` in every panel; the thrust-slope sweep around the
+    default in panel f. Returns ``{name: vehicle numbers}`` plus the sweep."""
     import matplotlib.pyplot as plt
 
-    res = measure(params)
-    _, tr = run(params)
-    _, tro = run(params, dh=0.0, dv=OUTSIDE_DV)
-    res["outside_start"] = {"dv": OUTSIDE_DV, **{k: v for k, v in cycle_summary(tro).items()
-                                                 if k in ("h_min", "h_max", "period_s")},
-                            "first_60s_h_range": [float(tro.h[tro.t < 60].min()),
-                                                  float(tro.h[tro.t < 60].max())]}
-    rows = sensitivity(params, others=OTHER_CANDIDATES)
+    vehicles = VEHICLES if vehicles is None else vehicles
+    res: dict[str, Any] = {}
+    runs: dict[str, tuple[Trajectory, Trajectory]] = {}
+    for name, (params, t_end, _) in vehicles.items():
+        res[name], tr, tro = vehicle(params, t_end)
+        runs[name] = (tr, tro)
+    rows = sensitivity(X113, others=OTHER_CANDIDATES)
     sens = rows[:len(SLOPES)]
     res["sensitivity"] = rows
-    res["what_if"] = what_if(params)
-    hs, sig, _ = sigma_p(params)
+    res["X113_PROPELLER_other_figures"] = what_if(X113)
 
-    fig, ax = plt.subplots(2, 3, figsize=(14.5, 8.0), constrained_layout=True)
+    def label(name: str) -> str:
+        return rf"{name} ($k$ = {vehicles[name][0].thrust_speed_slope:g})"
+
+    fig, ax = plt.subplots(2, 3, figsize=(14.5, 8.2), constrained_layout=True)
     band = dict(color="tab:orange", alpha=0.15, lw=0)
-    # (a) the whole run
+    # (a) the whole runs: the envelope (per-cycle extremes), not the hundreds of cycles
+    # themselves (a readable, small PNG), and the first 200 s in full.
     a = ax[0, 0]
     a.axhspan(0.5, 2.0, **band, label=r"transition regime $0.5<h/\bar c<2$")
-    # The envelope (per-cycle extremes), not the 180 cycles themselves: a readable,
-    # small PNG.
-    cy = cycles(tr)
-    i_min = local_extrema(tr.h, "min")
-    a.fill_between(cy["t"], cy["h_max"], np.interp(cy["t"], tr.t[i_min], tr.h[i_min]),
-                   color="tab:blue", alpha=0.35, lw=0, label="height range of each cycle")
-    a.plot(tr.t[tr.t < 200], tr.h[tr.t < 200], lw=0.6, color="tab:blue")
+    for name, (tr, _) in runs.items():
+        color = vehicles[name][2]
+        cy = cycles(tr)
+        i_min = local_extrema(tr.h, "min")
+        a.fill_between(cy["t"], cy["h_max"], np.interp(cy["t"], tr.t[i_min], tr.h[i_min]),
+                       color=color, alpha=0.3, lw=0, label=label(name) + ": each cycle")
+        a.plot(tr.t[tr.t < 200], tr.h[tr.t < 200], lw=0.6, color=color)
+    _log_heights(a, "y")
     a.set_xlabel("t (s)")
     a.set_ylabel(r"$h/\bar c$")
     a.set_title(rf"a) trim $h/\bar c={H0:g}$, $+{DH0:g}\,\bar c$, fixed controls", fontsize=10)
-    a.legend(fontsize=8, loc="upper left")
-    # (b) the settled cycle
+    a.legend(fontsize=7, loc="lower right")
+    # (b) the settled cycles, over their last 45 s
     a = ax[0, 1]
-    w = tr.t >= tr.t[-1] - 45.0
     a.axhspan(0.5, 2.0, **band)
-    a.plot(tr.t[w], tr.h[w], color="tab:blue", label=r"c.g. $h/\bar c$")
-    a.plot(tr.t[w], tr.h_low[w], color="tab:blue", ls=":", label="trailing edge")
-    a.set_ylabel(r"$h/\bar c$")
-    a.set_xlabel("t (s)")
     b = a.twinx()
-    b.plot(tr.t[w], tr.theta_deg[w], color="tab:red", lw=1, label=r"pitch $\vartheta$")
-    b.plot(tr.t[w], tr.alpha_deg[w], color="tab:green", lw=1, label=r"$\alpha$")
-    b.set_ylabel("deg")
+    for name, (tr, _) in runs.items():
+        color = vehicles[name][2]
+        w = tr.t >= tr.t[-1] - 45.0
+        ts = tr.t[w] - tr.t[-1] + 45.0
+        a.plot(ts, tr.h[w], color=color, label=rf"{name}: c.g. $h/\bar c$")
+        a.plot(ts, tr.h_low[w], color=color, ls=":", lw=1, label="trailing edge")
+        b.plot(ts, tr.theta_deg[w], color=color, lw=0.8, ls="-.", alpha=0.7,
+               label=rf"pitch $\vartheta$ ({name})")
+    a.set_ylabel(r"$h/\bar c$")
+    a.set_xlabel("t (s), last 45 s of each run")
+    a.set_ylim(0.0, 10.0)  # room for the legend above the cycles
+    b.set_ylim(-1.0, 19.0)
+    b.set_ylabel(r"pitch $\vartheta$ (deg)")
     h1, l1 = a.get_legend_handles_labels()
     h2, l2 = b.get_legend_handles_labels()
-    a.legend(h1 + h2, l1 + l2, fontsize=7, loc="upper left", ncol=2)
-    a.set_title(f"b) the settled cycle: period {res['period_s']:.1f} s", fontsize=10)
-    # (c) phase portrait
+    a.legend(h1 + h2, l1 + l2, fontsize=6.5, loc="upper left", ncol=2)
+    periods = " / ".join(f"{res[n]['period_s']:.1f}" for n in runs)
+    a.set_title(f"b) the settled cycles: periods {periods} s", fontsize=10)
+    # (c) phase portrait: every 3rd sample (0.3 s, ~45 per cycle) of every 4th cycle
+    # keeps the spirals readable and the PNG small.
     a = ax[0, 2]
     a.axhspan(0.5, 2.0, **band)
-    # Every 3rd sample (0.3 s, ~47 per cycle) of every 4th cycle: the spiral stays
-    # readable and the PNG small.
-    for t_, color, label, t_max in ((tr, "tab:blue", rf"from trim $+{DH0:g}\,\bar c$ (inside)",
-                                     1200.0),
-                                    (tro, "tab:purple",
-                                     rf"from trim $+{OUTSIDE_DV:g}\,v_n$ (outside)", 500.0)):
-        period = 4 * res["period_s"]
-        keep = (t_.t < t_max) & ((t_.t % period) < res["period_s"] * 1.05)
-        vs = np.where(keep, t_.vertical_speed_mps, np.nan)[::3]
-        a.plot(vs, np.where(keep, t_.h, np.nan)[::3], lw=0.5, color=color, label=label)
-    wf = tr.t >= tr.t[-1] - 15.0
-    a.plot(tr.vertical_speed_mps[wf], tr.h[wf], lw=2, color="k", label="limit cycle")
+    for name, (tr, tro) in runs.items():
+        color = vehicles[name][2]
+        period = res[name]["period_s"]
+        t_in = res[name]["settle_time_s"]
+        t_out = res[name]["outside_start"]["settle_time_s"]
+        for t_, t_max, ls, lab in ((tr, t_in, "-", "from trim (inside)"),
+                                   (tro, t_out, "--", "outside start")):
+            keep = (t_.t < t_max) & ((t_.t % (4 * period)) < period * 1.05)
+            a.plot(np.where(keep, t_.vertical_speed_mps, np.nan)[::3],
+                   np.where(keep, t_.h, np.nan)[::3], lw=0.4, ls=ls, color=color, alpha=0.6,
+                   label=f"{name}: {lab}" + (f" (+{OUTSIDE_DV:g} $v_n$)"
+                                             if ls == "--" else ""))
+        wf = tr.t >= tr.t[-1] - 15.0
+        a.plot(tr.vertical_speed_mps[wf], tr.h[wf], lw=2.2, color=color)
     a.set_xlabel("vertical speed (m/s)")
     a.set_ylabel(r"$h/\bar c$")
+    _log_heights(a, "y")
     a.set_title("c) phase portrait: both starts end on one cycle", fontsize=10)
-    a.legend(fontsize=7, loc="upper right")
+    a.legend(fontsize=6.5, loc="upper right")
     # (d) measured cycle-averaged damping against amplitude
     a = ax[1, 0]
-    for t_, color, label in ((tr, "tab:blue", "inside start"),
-                             (tro, "tab:purple", "outside start")):
-        cy = cycles(t_)
-        a.plot(cy["amplitude_mid"], cy["zeta_eff"], ".", ms=3, color=color, label=label)
+    for name, (tr, tro) in runs.items():
+        color = vehicles[name][2]
+        for t_, marker, lab in ((tr, ".", "inside"), (tro, "x", "outside")):
+            cy = cycles(t_)
+            a.plot(cy["amplitude_mid"], cy["zeta_eff"], marker, ms=2.5, color=color,
+                   alpha=0.8 if marker == "." else 0.4, label=f"{name}: {lab} start")
+        a.axhline(res[name]["zeta_linear_at_h0"], color=color, ls="--", lw=1)
+    a.plot([], [], "k--", lw=1, label=rf"linear P-branch at $h/\bar c={H0:g}$")
     a.axhline(0, color="k", lw=0.6)
-    a.axhline(res["zeta_linear_at_h0"], color="tab:gray", ls="--", lw=1,
-              label=rf"linear P-branch at $h/\bar c={H0:g}$")
     a.set_xscale("log")
+    a.set_ylim(-0.06, 0.1)
     a.set_xlabel(r"peak-to-peak height amplitude ($\bar c$)")
     a.set_ylabel(r"effective damping ratio per cycle")
     a.set_title("d) cycle-averaged damping vs amplitude", fontsize=10)
-    a.legend(fontsize=7)
-    # (e) local linear damping vs height, and where the cycle spends its time
+    a.legend(fontsize=6.5, loc="upper left")
+    # (e) local linear damping vs height, and where each cycle spends its time
     a = ax[1, 1]
     a.axvspan(0.5, 2.0, **band)
-    a.plot(hs, sig, color="tab:red", label=r"Re $\lambda_P(h)$, linear (Fig. 1)")
+    b = a.twinx()
+    title = []
+    for name, (tr, _) in runs.items():
+        params, _, color = vehicles[name]
+        hs, sig, _ = sigma_p(params)
+        a.plot(hs, sig, color=color, label=rf"Re $\lambda_P(h)$, {name}")
+        wl = _final_window(tr, res[name]["period_s"])
+        b.hist(tr.h[wl], bins=np.geomspace(0.1, 10.0, 40), density=True, color=color,
+               alpha=0.25)
+        title.append(f"{res[name]['quasi_static_sigma']:.3f}")
     a.axhline(0, color="k", lw=0.6)
-    a.set_xscale("log")
+    _log_heights(a, "x")
     a.set_xlabel(r"$h/\bar c$")
     a.set_ylabel(r"Re $\lambda_P$ (per $\tau$)")
     a.set_ylim(-0.6, 0.1)
-    b = a.twinx()
-    wl = _final_window(tr, res["period_s"])
-    b.hist(tr.h[wl], bins=np.geomspace(0.1, 10.0, 40), density=True, color="tab:blue",
-           alpha=0.3, label="time on the cycle")
-    b.set_ylabel("time density on the cycle")
-    a.set_title(rf"e) $\langle$Re $\lambda_P\rangle$ over the cycle "
-                rf"= {res['quasi_static_sigma']:.3f} (not 0)", fontsize=10)
+    b.set_ylabel("time density on the cycle (bars)")
+    a.set_title(rf"e) $\langle$Re $\lambda_P\rangle$ over each cycle = {' / '.join(title)}",
+                fontsize=10)
     a.legend(fontsize=7, loc="lower left")
     # (f) sensitivity to the thrust law
     a = ax[1, 2]
@@ -354,30 +423,34 @@ def make(out_dir: Path, params: VehicleParams = X113) -> dict[str, Any]:
     for i, r in enumerate(sens):
         if r["P_unstable_band"] is not None:
             lo, hi = r["P_unstable_band"]
-            a.plot([i - 0.15, i - 0.15], [lo, hi], color="tab:red", lw=5, alpha=0.5,
-                   label="linear unstable band" if i == 0 else None)
+            a.plot([i - 0.15, i - 0.15], [lo, hi], color="tab:gray", lw=5, alpha=0.6,
+                   label="linear unstable band (Fig. 1)" if i == 0 else None)
         if r["cycle"]:
-            a.plot([i + 0.15, i + 0.15], [r["h_min"], r["h_max"]], color="tab:blue", lw=3,
+            a.plot([i + 0.15, i + 0.15], [r["h_min"], r["h_max"]], color="k", lw=3,
                    label="limit cycle height range" if i == 0 else None)
         else:
             a.annotate("trim\nstable", (i, 1.0), ha="center", va="center", fontsize=7)
-    labels = [f"{r['thrust_speed_slope']:g}" for r in sens]
+    names = {p.thrust_speed_slope: n.replace("X113_", "") for n, (p, _, _) in vehicles.items()}
+    labels = [f"{r['thrust_speed_slope']:g}" + (f"\n{names[r['thrust_speed_slope']]}"
+                                                 if r["thrust_speed_slope"] in names else "")
+              for r in sens]
     # The other identified candidates, to the right of the k sweep.
     for j, r in enumerate(rows[len(SLOPES):]):
         i = len(sens) + j
         lo, hi = r["P_unstable_band"]
-        a.plot([i - 0.15, i - 0.15], [lo, hi], color="tab:red", lw=5, alpha=0.5)
-        a.plot([i + 0.15, i + 0.15], [r["h_min"], r["h_max"]], color="tab:blue", lw=3)
+        a.plot([i - 0.15, i - 0.15], [lo, hi], color="tab:gray", lw=5, alpha=0.6)
+        a.plot([i + 0.15, i + 0.15], [r["h_min"], r["h_max"]], color="k", lw=3)
         labels.append(f"{r['thrust_speed_slope']:g}\n" rf"$\mu$={r['mu']:g}" "\n"
                       rf"$i_y$={r['iy_over_c']:g}")
-    a.set_xticks(range(len(rows)), labels, fontsize=8)
+    a.set_xticks(range(len(rows)), labels, fontsize=7.5)
     a.set_xlim(-0.5, len(rows) - 0.5)
-    a.set_yscale("log")
+    _log_heights(a, "y")
     a.set_xlabel(r"thrust speed slope $k$ in $T/W \propto 1-k(v-v_{ref})$")
     a.set_ylabel(r"$h/\bar c$")
-    a.set_title(r"f) cycle vs thrust slope $k$; right: other candidates", fontsize=10)
+    a.set_title(r"f) band and cycle vs thrust slope $k$ (right: other fits)", fontsize=10)
     a.legend(fontsize=7, loc="lower left")
-    fig.suptitle("Fig. 2a: limit cycle in the transition height regime (fixed controls)",
+    who = ", ".join(f"{label(n)} {vehicles[n][2].removeprefix('tab:')}" for n in runs)
+    fig.suptitle(f"Fig. 2a: limit cycle from the transition regime (fixed controls): {who}",
                  fontsize=11)
     path = Path(out_dir) / "limitcycle.png"
     save_png(fig, path, dpi=100)

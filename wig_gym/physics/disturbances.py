@@ -40,6 +40,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.integrate import quad
 from scipy.linalg import LinAlgError, cholesky, expm, solve_continuous_lyapunov
 
 from .params import VehicleParams
@@ -257,26 +258,68 @@ def _psd_factor(m: np.ndarray) -> np.ndarray:
         return v * np.sqrt(np.maximum(w, 0.0))
 
 
+def span_filter_time_constant(span_m: float, speed_mps: float) -> float:
+    """``T_b = 4 b / (pi V)`` (s): time constant of the span-averaging filter.
+
+    The span-averaging time constant of MIL-F-8785C's rolling-gust filter ``H_p``,
+    here applied to the span-averaged vertical (heave) gust: ``1 / (1 + T_b s)``.
+    """
+    b = _finite("span_m", span_m, 0.0, math.inf, lo_open=True)
+    v = _finite("speed_mps", speed_mps, 0.0, math.inf, lo_open=True)
+    return 4.0 * b / (math.pi * v)
+
+
+def span_averaged_w_variance(sigma: float, length: float, speed: float, t_b: float) -> float:
+    """``int_0^inf Phi_w(omega) / (1 + (T_b omega)^2) d omega`` by quadrature ((m/s)^2).
+
+    The stationary variance of the span-averaged vertical gust (``sigma^2`` at
+    ``T_b = 0``). Integrated in ``theta = atan(b omega)``, ``b = L/V``, on ``[0, pi/2]``.
+    """
+    b = length / speed
+    if t_b == 0.0:
+        return sigma**2
+
+    def f(theta: float) -> float:
+        x = math.tan(theta)  # b omega; d omega = (1 + x^2) / b d theta
+        return (sigma**2 / math.pi * (1.0 + 3.0 * x * x) / (1.0 + x * x)
+                / (1.0 + (t_b * x / b) ** 2))
+
+    val, _ = quad(f, 0.0, 0.5 * math.pi, epsabs=0.0, epsrel=1e-12, limit=200)
+    return val
+
+
 @dataclass(frozen=True, eq=False)
 class DrydenDiscrete:
     """Dryden shaping filters, discretised exactly for one step ``dt_s``.
 
-    State (length ``k``, 2 for ``w`` only, 3 with ``u``): ``w`` is the output of
-    ``H_w(s) = sigma_w sqrt(L_w/(pi V)) (1 + sqrt(3) b s)/(1 + b s)^2``, ``b = L_w/V``,
-    in controllable canonical form (2 states), and ``u`` of
-    ``H_u(s) = sigma_u sqrt(2 L_u/(pi V)) / (1 + b_u s)`` (1 state). Both are driven
-    by independent continuous white noise of two-sided intensity ``pi``
+    ``w`` is the output of ``H_w(s) = sigma_w sqrt(L_w/(pi V)) (1 + sqrt(3) b s)/(1 + b
+    s)^2``, ``b = L_w/V``, in controllable canonical form (states 0, 1), and ``u`` of
+    ``H_u(s) = sigma_u sqrt(2 L_u/(pi V)) / (1 + b_u s)`` (1 state, the last). Both are
+    driven by independent continuous white noise of two-sided intensity ``pi``
     (``E[n(t) n(t')] = pi delta(t - t')``): that is the intensity for which these
     filters give the one-sided (rad/s) spectra of :func:`dryden_psd` and the variances
     ``sigma^2`` (checked at construction against the Lyapunov solution).
 
+    **Span averaging** (``span_m = b_s > 0``): the point ``w`` is passed through
+    ``1 / (1 + T_b s)``, ``T_b = 4 b_s / (pi V)`` (:func:`span_filter_time_constant`),
+    one more state ``x2`` with ``dx2/dt = (w_point - x2) / T_b`` and ``w = x2``: the
+    effective vertical gust on the wing. This is an *approximation*: MIL-F-8785C uses
+    this time constant in its rolling-gust filter ``H_p``; applied here to the
+    span-averaged heave gust it models the averaging out over the wing of eddies
+    smaller than the span, which a point gust overstates grossly when ``L_w``
+    (clamped to 10 ft = 3.05 m at WIG heights) is shorter than the span. Its
+    spectrum is ``Phi_w(omega) / (1 + (T_b omega)^2)`` and its variance
+    ``sigma_w_eff^2 < sigma_w^2`` (:attr:`sigma_w_eff`; checked at construction against
+    :func:`span_averaged_w_variance`). The state is then ``(x0, x1, x2[, u])``,
+    ``k`` = 4 with ``u`` (3 without); without span averaging ``k`` = 3 (2).
+
     Discretisation: ``x[n+1] = Phi x[n] + F e[n]`` with ``Phi = expm(A dt)``, ``Q_d``
-    from :func:`van_loan`, ``F = chol(Q_d)`` and ``e[n]`` standard normal, so the
+    from :func:`van_loan`, ``F = chol(Q_d)`` and ``e[n]`` ``k`` standard normals, so the
     samples ``w[n] = c_w . x[n]`` are *exact* samples of the continuous process at any
-    ``dt`` (not a zero-order hold of a discrete noise sequence). Where ``dt >> L/V``
-    overflows Van Loan's exponential, ``Q_d = P - Phi P Phi^T`` (``P`` stationary) is
-    used. Time scales use the constant reference speed ``V`` (frozen turbulence,
-    Taylor's hypothesis).
+    ``dt`` (not a zero-order hold of a discrete noise sequence); the span filter is part
+    of ``A`` before discretisation. Where ``dt >> L/V`` overflows Van Loan's
+    exponential, ``Q_d = P - Phi P Phi^T`` (``P`` stationary) is used. Time scales use
+    the constant reference speed ``V`` (frozen turbulence, Taylor's hypothesis).
     """
 
     scales: DrydenScales
@@ -285,22 +328,41 @@ class DrydenDiscrete:
     phi: np.ndarray  # (k, k)
     chol_qd: np.ndarray  # (k, k) factor of Q_d (lower triangular Cholesky)
     chol_p: np.ndarray  # (k, k) factor of the stationary covariance
-    c_w: np.ndarray  # (k,) w = c_w . x (m/s)
+    c_w: np.ndarray  # (k,) w = c_w . x (m/s), span-averaged when span_m > 0
     c_u: np.ndarray  # (k,) u = c_u . x (m/s); zeros if no longitudinal component
     a: np.ndarray  # continuous state matrix (k, k), per second
     p: np.ndarray  # stationary covariance (k, k)
+    span_m: float = 0.0  # span of the averaging filter (0: point gust)
+    t_b_s: float = 0.0  # T_b = 4 span / (pi V), s (0: off)
 
     @property
     def k(self) -> int:
         """Number of filter states (= noise dimension)."""
         return self.phi.shape[0]
 
+    @property
+    def T_b(self) -> float:
+        """Span-averaging time constant ``4 b / (pi V)`` in s (0 when off)."""
+        return self.t_b_s
+
+    @property
+    def sigma_w_eff(self) -> float:
+        """RMS (m/s) of the output ``w``: ``sigma_w`` without span averaging, less with."""
+        return math.sqrt(float(self.c_w @ self.p @ self.c_w))
+
+    @property
+    def sigma_reduction(self) -> float:
+        """``sigma_w_eff / sigma_w``."""
+        return self.sigma_w_eff / self.scales.sigma_w
+
     @classmethod
     def build(cls, level: str, speed_mps: float, dt_s: float, height_m: float = 0.0,
-              longitudinal: bool = True) -> DrydenDiscrete:
+              longitudinal: bool = True, *, span_m: float = 0.0) -> DrydenDiscrete:
         """Filters for ``level`` at reference speed ``speed_mps`` (m/s), step ``dt_s`` (s).
 
         ``height_m`` sets the scale lengths (:func:`dryden_scales`, clamped to >= 10 ft).
+        ``span_m`` > 0 adds the span-averaging filter ``1/(1 + T_b s)`` on ``w``
+        (``T_b = 4 span / (pi V)``); 0 (default) keeps the point gust.
         """
         _choice("level", level, LEVELS)
         if level == "none":
@@ -308,8 +370,10 @@ class DrydenDiscrete:
                              "DrydenDiscrete, got 'none'")
         speed = _finite("speed_mps", speed_mps, 0.0, math.inf, lo_open=True)
         dt = _finite("dt_s", dt_s, 0.0, 60.0, lo_open=True)
+        span = _finite("span_m", span_m, 0.0, math.inf)
         sc = dryden_scales(level, height_m)
-        k = 3 if longitudinal else 2
+        nw = 3 if span > 0.0 else 2  # states of the w block
+        k = nw + 1 if longitudinal else nw
         a = np.zeros((k, k))
         g = np.zeros((k, k))
         c_w = np.zeros(k)
@@ -320,14 +384,25 @@ class DrydenDiscrete:
         a[1, 0] = -1.0 / bw**2
         a[1, 1] = -2.0 / bw
         g[1, 0] = 1.0
-        c_w[0] = kw / bw**2
-        c_w[1] = kw * math.sqrt(3.0) / bw
+        cw0 = kw / bw**2
+        cw1 = kw * math.sqrt(3.0) / bw
+        t_b = 0.0
+        if span > 0.0:
+            t_b = span_filter_time_constant(span, speed)
+            # dx2/dt = (w_point - x2) / T_b, w_point = cw0 x0 + cw1 x1; w = x2.
+            a[2, 0] = cw0 / t_b
+            a[2, 1] = cw1 / t_b
+            a[2, 2] = -1.0 / t_b
+            c_w[2] = 1.0
+        else:
+            c_w[0] = cw0
+            c_w[1] = cw1
         if longitudinal:
             bu = sc.length_u / speed
             ku = sc.sigma_u * math.sqrt(2.0 * sc.length_u / (math.pi * speed))
-            a[2, 2] = -1.0 / bu
-            g[2, 2] = 1.0
-            c_u[2] = ku / bu
+            a[nw, nw] = -1.0 / bu
+            g[nw, nw] = 1.0
+            c_u[nw] = ku / bu
         q = math.pi * np.eye(k)
         gqg = g @ q @ g.T
         p = solve_continuous_lyapunov(a, -gqg)
@@ -335,6 +410,10 @@ class DrydenDiscrete:
         with np.errstate(over="ignore", invalid="ignore"):
             _, qd = van_loan(a, g, q, dt)
         phi = expm(a * dt)
+        if span > 0.0:
+            # x2 does not feed back into the Dryden states: these are exact zeros (the
+            # envs rely on the structure).
+            phi[0, 2] = phi[1, 2] = 0.0
         # For dt >> L/V, expm(-A dt) in Van Loan's block overflows; then use the identity
         # Q_d = P - Phi P Phi^T (exact for a stable time-invariant filter).
         qd_stat = p - phi @ p @ phi.T
@@ -342,12 +421,13 @@ class DrydenDiscrete:
                                                      atol=1e-9 * np.abs(p).max())):
             qd = 0.5 * (qd_stat + qd_stat.T)
         var_w = c_w @ p @ c_w
-        if not math.isclose(var_w, sc.sigma_w**2, rel_tol=1e-9):  # pragma: no cover
-            raise AssertionError(f"Dryden w filter variance {var_w} != {sc.sigma_w**2}")
+        var_ref = span_averaged_w_variance(sc.sigma_w, sc.length_w, speed, t_b)
+        if not math.isclose(var_w, var_ref, rel_tol=1e-7):  # pragma: no cover
+            raise AssertionError(f"Dryden w filter variance {var_w} != {var_ref}")
         for arr in (phi, qd, p):
             arr.setflags(write=False)
         return cls(scales=sc, speed_mps=speed, dt_s=dt, phi=phi, chol_qd=_psd_factor(qd),
-                   chol_p=_psd_factor(p), c_w=c_w, c_u=c_u, a=a, p=p)
+                   chol_p=_psd_factor(p), c_w=c_w, c_u=c_u, a=a, p=p, span_m=span, t_b_s=t_b)
 
 
 # -- noise -----------------------------------------------------------------------------------
@@ -472,6 +552,9 @@ class Disturbances:
         level: turbulence level, one of :data:`LEVELS`.
         longitudinal: include the Dryden ``u`` component (headwind).
         scale_height_m: height (m, [0, 304.8]) for the Dryden scales, clamped to >= 10 ft.
+        span_m: wing span (m) for the span-averaging filter of the vertical turbulence
+            (:class:`DrydenDiscrete`); 0 (default) = point gust. The tail sees the
+            span-averaged ``w`` delayed.
         speed_ref_mps: reference airspeed for turbulence time scales and the tail delay
             of turbulence; default ``params.v_ref * params.v_n``.
         max_gusts: discrete gusts that can be pending per env at once.
@@ -481,7 +564,7 @@ class Disturbances:
     def __init__(self, params: VehicleParams, n_envs: int, dt_s: float, level: str = "none",
                  *, longitudinal: bool = True, scale_height_m: float = 0.0,
                  speed_ref_mps: float | None = None, max_gusts: int = 4,
-                 noise_block: int = 128) -> None:
+                 noise_block: int = 128, span_m: float = 0.0) -> None:
         if not isinstance(params, VehicleParams):
             raise ValueError(f"params must be a VehicleParams, got {type(params)}")
         self.params = params
@@ -498,11 +581,13 @@ class Disturbances:
 
         # Turbulence.
         self.scale_height_m = _finite("scale_height_m", scale_height_m, 0.0, H_MAX_FT * FT)
+        self.span_m = _finite("span_m", span_m, 0.0, math.inf)
         self.turbulence: DrydenDiscrete | None = None
         k = 0
         if level != "none":
             self.turbulence = DrydenDiscrete.build(level, self.speed_ref_mps, self.dt_s,
-                                                   self.scale_height_m, bool(longitudinal))
+                                                   self.scale_height_m, bool(longitudinal),
+                                                   span_m=self.span_m)
             k = self.turbulence.k
         self.noise_dim = k
         self._s = np.zeros((k, n))

@@ -1,0 +1,82 @@
+"""train.py -> save -> load -> evaluate round trip on a tiny budget; eval.py --quick."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.evaluation import SB3Policy, evaluate, load_policy, test_seeds
+from agents.training import RunConfig, load_hyperparams, train
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_hyperparams_are_zoo_format():
+    hp = load_hyperparams("ppo", "WIGHeight-v0")
+    assert hp["policy"] == "MlpPolicy" and hp["policy_kwargs"]["net_arch"] == [64, 64]
+    assert load_hyperparams("sac", "WIGFlare-v0")["n_envs"] == 1
+    with pytest.raises(KeyError, match="Nope-v0"):
+        load_hyperparams("ppo", "Nope-v0")
+    with pytest.raises(ValueError, match="algo"):
+        load_hyperparams("dqn", "WIGHeight-v0")
+
+
+def test_train_save_load_evaluate_and_resume(tmp_path):
+    cfg = RunConfig(env_id="WIGThrustAltitude-v0", algo="ppo", seed=3, timesteps=2048,
+                    n_envs=4, out_dir=tmp_path, checkpoint_freq=1024, eval_freq=1024,
+                    n_eval_episodes=1, progress_bar=False, tensorboard=False, vec_env="native")
+    final = train(cfg)
+    assert final.is_file() and final.stat().st_size < 1_000_000
+    latest = json.loads((cfg.run_dir / "checkpoints" / "latest.json").read_text())
+    assert latest["steps"] == 2048 and (cfg.run_dir / "checkpoints" / latest["model"]).is_file()
+    # Resume to a larger budget continues from the checkpoint, not from zero.
+    cfg.timesteps = 3072
+    train(cfg)
+    info = json.loads((cfg.run_dir / "train_info.json").read_text())
+    assert info["timesteps"] == 3072
+    latest = json.loads((cfg.run_dir / "checkpoints" / "latest.json").read_text())
+    assert latest["steps"] >= 3072
+    # Load and evaluate through eval's loader, with the run's VecNormalize statistics.
+    exported = tmp_path / "pre" / "WIGThrustAltitude-v0_ppo.zip"
+    exported.parent.mkdir()
+    exported.write_bytes(final.read_bytes())
+    (exported.parent / "WIGThrustAltitude-v0_ppo_vecnormalize.pkl").write_bytes(
+        (cfg.run_dir / "vecnormalize.pkl").read_bytes())
+    pol = load_policy(exported)
+    assert pol.obs_rms is not None
+    a, _ = pol.predict(np.zeros(10, np.float32))
+    assert a.shape == (1,)
+    results, _ = evaluate(["WIGThrustAltitude-v0"], ["ppo"], ["none"], 2, progress=False,
+                          pretrained_dir=exported.parent)
+    assert results[0].controller == "ppo" and results[0].metrics["episodes"] == 2
+
+
+def test_bad_model_files_give_clear_errors(tmp_path):
+    with pytest.raises(FileNotFoundError, match=r"missing_ppo\.zip"):
+        SB3Policy(tmp_path / "missing_ppo.zip")
+    bad = tmp_path / "WIGHeight-v0_ppo.zip"
+    bad.write_bytes(b"not a zip at all")
+    with pytest.raises(ValueError, match=r"WIGHeight-v0_ppo\.zip"):
+        SB3Policy(bad)
+
+
+def test_test_seeds_are_disjoint_across_levels():
+    seen = set()
+    for lv in ("none", "light", "moderate", "severe"):
+        s = set(test_seeds(lv, 50))
+        assert not (s & seen) and min(s) >= 1_000_000
+        seen |= s
+
+
+def test_eval_quick_end_to_end(tmp_path):
+    out = tmp_path / "eval"
+    r = subprocess.run([sys.executable, str(ROOT / "eval.py"), "--quick", "--no-progress",
+                        "--episodes", "2", "--out", str(out)], capture_output=True, text=True,
+                       timeout=300, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    assert (out / "results.csv").is_file() and (out / "results.md").is_file()
+    assert len(list(out.glob("*.png"))) >= 4
+    assert "WIGFlare-v0" in r.stdout and "| pid |" in r.stdout
