@@ -41,7 +41,7 @@ COLUMNS: tuple[tuple[str, str, str], ...] = (
 )
 
 
-def test_seeds(level: str, n: int) -> list[int]:
+def seeds_for_level(level: str, n: int) -> list[int]:
     if level not in LEVELS:
         raise ValueError(f"level must be one of {LEVELS}, got {level!r}")
     return [TEST_SEED_BASE + 10_000 * LEVELS.index(level) + i for i in range(n)]
@@ -165,7 +165,7 @@ def evaluate(env_ids: Sequence[str] = ENV_IDS, controllers: Iterable[str] | None
             policy.check_env(env)
         band = env.unwrapped.params.chord * 0.1
         rows = []
-        for i, seed in enumerate(test_seeds(level, n_episodes)):
+        for i, seed in enumerate(seeds_for_level(level, n_episodes)):
             tr = run_episode(env, policy, seed, options={"gust_level": level})
             rows.append(episode_metrics(tr, band, getattr(tr, "h_start_m", None)))
             if i == keep_traces_seed_index and level == levels[0]:

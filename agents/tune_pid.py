@@ -31,8 +31,8 @@ TUNING_SEEDS = tuple(range(500_000, 500_016))
 #: (controller, env id, gust level, names of the gains tuned, the rest held)
 PLANS: dict[str, tuple[str, str, tuple[str, ...]]] = {
     "autothrottle": ("WIGHeight-v0", "light", ("kp_v", "ki_v")),
-    "pid": ("WIGHeight-v0", "moderate", ("kp_h", "ki_h", "kd_h", "kp_theta", "kq")),
-    "pid_throttle": ("WIGThrustAltitude-v0", "moderate", ("kp_h", "ki_h", "kd_h")),
+    "pid": ("WIGHeight-v0", "light", ("kp_h", "ki_h", "kd_h", "kp_theta", "kq")),
+    "pid_throttle": ("WIGThrustAltitude-v0", "none", ("kp_h", "ki_h", "kd_h")),
 }
 
 

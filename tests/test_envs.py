@@ -578,3 +578,27 @@ def test_render_human_headless():
     env.reset(seed=0)
     env.step(env.action_space.sample())
     env.close()
+
+
+def test_airspeed_and_alpha_are_air_data():
+    # Pitot airspeed and vane alpha include the gust; in calm air they equal the motion.
+    import gymnasium as gym
+
+    from wig_gym.envs import constants as C
+
+    for level in ("none", "severe"):
+        env = gym.make("WIGHeight-v0", gust_level=level)
+        obs, info = env.reset(seed=5)
+        for _ in range(20):
+            obs, _, term, _, info = env.step(np.zeros(2, np.float32))
+            if term:
+                break
+            v_ref = 1 / np.sqrt(0.9) * env.unwrapped.params.v_n
+            airspeed = info["speed_mps"] + info["gust_u_mps"]
+            ev = obs[2] * C.OBS_SCALE[2] + C.OBS_OFFSET[2]
+            assert ev == pytest.approx(airspeed / v_ref - 1.0, abs=2e-6)
+            alpha = obs[6] * C.OBS_SCALE[6] + C.OBS_OFFSET[6]
+            vane = np.radians(info["alpha_deg"]) + info["gust_w_mps"] / airspeed
+            assert alpha == pytest.approx(vane, abs=2e-6)
+            if level == "none":
+                assert info["gust_u_mps"] == 0.0

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.evaluation import SB3Policy, evaluate, load_policy, test_seeds
+from agents.evaluation import SB3Policy, evaluate, load_policy, seeds_for_level
 from agents.training import RunConfig, load_hyperparams, train
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -66,7 +66,7 @@ def test_bad_model_files_give_clear_errors(tmp_path):
 def test_test_seeds_are_disjoint_across_levels():
     seen = set()
     for lv in ("none", "light", "moderate", "severe"):
-        s = set(test_seeds(lv, 50))
+        s = set(seeds_for_level(lv, 50))
         assert not (s & seen) and min(s) >= 1_000_000
         seen |= s
 

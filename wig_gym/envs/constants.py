@@ -31,11 +31,11 @@ OBS_NAMES: tuple[str, ...] = (
 OBS_UNITS: tuple[str, ...] = (
     "chord",  # (h - h_target) / c
     "chord",  # h / c, height of the c.g. (mean quarter chord)
-    "1",  # (V - V_ref) / V_ref, V_ref = reference trim speed sqrt(1/C_L0) v_n
+    "1",  # (V_air - V_ref) / V_ref: pitot airspeed (with the gust), V_ref = trim speed
     "rad",  # flight-path angle gamma, positive climbing
     "rad",  # pitch angle theta
     "rad/s",  # pitch rate d theta / dt
-    "rad",  # angle of attack theta - gamma (of the flight path, without gusts)
+    "rad",  # alpha-vane angle of attack theta - gamma + w_g / V_air (with the gust)
     "chord/s",  # vertical speed dh/dt / c, positive climbing
     "1",  # throttle in [0, 1] as applied over the last step
     "1",  # elevator / elevator_limit as applied over the last step, in [-1, 1]

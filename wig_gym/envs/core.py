@@ -113,19 +113,20 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
     |-----|----------------|----------------------------------------------------|--------|-------|
     | 0   | height_error   | ``(h - h_target)/c`` (chords)                      | 0      | 0.5   |
     | 1   | height         | ``h/c`` of the c.g. (chords)                       | 1      | 1     |
-    | 2   | airspeed_error | ``(V - V_ref)/V_ref``, ``V_ref`` = C_L0 trim speed | 0      | 0.1   |
+    | 2   | airspeed_error | ``(V_air - V_ref)/V_ref`` (pitot), ``V_ref``: trim | 0      | 0.1   |
     | 3   | flight_path    | ``gamma`` (rad, + climbing)                        | 0      | 0.1   |
     | 4   | pitch          | ``theta`` (rad, + nose up)                         | 0.05   | 0.1   |
     | 5   | pitch_rate     | ``d theta/dt`` (rad/s)                             | 0      | 0.5   |
-    | 6   | alpha          | ``theta - gamma`` (rad)                            | 0.08   | 0.1   |
+    | 6   | alpha          | ``theta - gamma + w_g/V_air`` (rad, alpha vane)    | 0.08   | 0.1   |
     | 7   | vertical_speed | ``dh/dt / c`` (chords/s, + climbing)               | 0      | 1     |
     | 8   | throttle       | throttle applied over the last step, [0, 1]        | 0.5    | 0.5   |
     | 9   | elevator       | elevator / ``elevator_limit`` over the last step   | 0      | 1     |
 
-    Speeds and angles are the craft's motion relative to the undisturbed air mass, as
-    inertial/GPS/radar-altimeter sensors give them: no gust velocity (hidden state)
-    enters the observation, only its effect on the motion. ``h`` is the height of the
-    c.g. (mean quarter chord) above the surface.
+    Airspeed and angle of attack are air data, as a pitot tube and an alpha vane at the
+    wing measure them (they include the local gust); flight path, pitch, pitch rate,
+    height and vertical speed are the inertial motion (INS/GPS, radar altimeter). The
+    turbulence filter states and gust schedule (hidden state) are not observed. ``h`` is
+    the height of the c.g. (mean quarter chord) above the surface.
 
     ## Action Space
 
@@ -383,7 +384,7 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
         v, gam, th, q, z, x = self._y
         (o, r, term, trunc, contact, stalled, outside, success, m0, m1, m2,
          low) = self._eval(v, gam, th, q, z, self._thr, self._de, da2, self._h_ref, self._t,
-                           self._m0, self._m1, self._m2)
+                           self._m0, self._m1, self._m2, self._g[0], self._g[2])
         if stepping:
             self._m0, self._m1, self._m2 = m0, m1, m2
             if term:

@@ -735,7 +735,11 @@ TASKS: dict[str, type[Task]] = {t.env_id: t for t in (HeightTask, FlareTask, Thr
 
 
 def build_evaluator(ph: Physics, task: Task, B: Backend) -> _Fn:
-    """``evaluate(v, gam, th, q, z, thr, de, da2, h_ref, t, m0, m1, m2)``, generic.
+    """``evaluate(v, gam, th, q, z, thr, de, da2, h_ref, t, m0, m1, m2, agw, ug)``, generic.
+
+    ``agw`` and ``ug`` are the gust input at the new state (wing gust angle, headwind /
+    v_n): the observation's airspeed and angle of attack are air data, as a pitot tube and
+    an alpha vane measure them; everything else is the inertial motion.
 
     Returns ``(obs, reward, terminated, truncated, contact, stalled, outside, success,
     m0, m1, m2, clearance_c)`` with ``obs`` a tuple of the ten normalised components of
@@ -770,7 +774,7 @@ def build_evaluator(ph: Physics, task: Task, B: Backend) -> _Fn:
         raise RuntimeError("update build_evaluator's observation formulas to OBS_OFFSET "
                            "and OBS_SCALE")
 
-    def evaluate(v, gam, th, q, z, thr, de, da2, h_ref, t, m0, m1, m2):
+    def evaluate(v, gam, th, q, z, thr, de, da2, h_ref, t, m0, m1, m2, agw, ug):
         h = mu * z
         e = h - h_ref
         sth = sin(th)
@@ -787,8 +791,9 @@ def build_evaluator(ph: Physics, task: Task, B: Backend) -> _Fn:
         trunc = t >= n_steps
         r = where(term, term_r, reward(e, ev, vs * chord, da2))
         m0, m1, m2, success = progress(e, vs * chord, t, term, trunc, m0, m1, m2)
-        obs = (e * k0, h - o1, ev * k2, gam * k3, (th - o4) * k4, q_s * k5,
-               (alpha - o6) * k6, vs, (thr - o8) * k8, de * inv_lim)
+        ev_air = (v + ug - v_ref) / v_ref
+        obs = (e * k0, h - o1, ev_air * k2, gam * k3, (th - o4) * k4, q_s * k5,
+               (alpha + agw - o6) * k6, vs, (thr - o8) * k8, de * inv_lim)
         return obs, r, term, trunc, contact, stalled, outside, success, m0, m1, m2, low
 
     return evaluate

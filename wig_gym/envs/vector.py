@@ -426,13 +426,14 @@ class WIGVectorEnv(VectorEnv):
         if ids is None:
             yt = self._y.T
             m = self._m
+            g = self._g
             args = (yt[0], yt[1], yt[2], yt[3], yt[4], self._thr, self._de, da2, self._h_ref,
-                    self._t, m[0], m[1], m[2])
+                    self._t, m[0], m[1], m[2], g[:, 0], g[:, 2])
         else:
             yt = self._y[ids].T
             args = (yt[0], yt[1], yt[2], yt[3], yt[4], self._thr[ids], self._de[ids], da2,
                     self._h_ref[ids], self._t[ids], self._m[0, ids], self._m[1, ids],
-                    self._m[2, ids])
+                    self._m[2, ids], self._g[ids, 0], self._g[ids, 2])
         (o, r, term, trunc, contact, stalled, outside, success, m0, m1, m2,
          low) = self._eval(*args)
         # Casting first and clipping in float32 equals clipping first (the rounding is
