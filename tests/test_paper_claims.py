@@ -17,7 +17,7 @@ import pytest
 from scipy.optimize import root
 
 from wig_gym.paper import flare, gust, limitcycle, steps
-from wig_gym.physics import X113, get_model, state_matrix, trim
+from wig_gym.physics import X113, X113_PROPELLER, get_model, state_matrix, trim
 from wig_gym.physics.disturbances import Disturbances, triangular_gust_from_note
 
 P = X113
@@ -25,12 +25,12 @@ MODEL = get_model(P)
 
 
 def heights(y):
-    return P.mu * y[:, 4]
+    return P.mu * y[:, 4]  # X113_PROPELLER differs only in its thrust law: the same mu
 
 
-def lowest_point(y):
+def lowest_point(y, p=P):
     """Trailing edge height, chords: ``l`` chords behind the c.g., lowered by nose-up pitch."""
-    return heights(y) - P.cg_to_trailing_edge_over_c * np.sin(y[:, 2])
+    return p.mu * y[:, 4] - p.cg_to_trailing_edge_over_c * np.sin(y[:, 2])
 
 
 def maxima(x):
@@ -42,38 +42,64 @@ def minima(x):
 
 
 # -- Fig. 2a: limit cycle in the transition regime ---------------------------------------------
+# The default X113 (k = 0) and X113_PROPELLER (k = 0.5); the propeller's cycle grows slowly
+# (linear zeta -0.005 at h/c = 1) and settles after ~2300 s, so it runs for 5000 s.
+VEHICLES = {"X113": (X113, limitcycle.T_END_S), "X113_PROPELLER": (X113_PROPELLER, 5000.0)}
+
+
 @pytest.fixture(scope="module")
-def cycle_run():
-    return limitcycle.run()  # trim at h/c = 1, +0.05 c, fixed controls, 2500 s
+def cycle_runs():
+    # trim at h/c = 1, +0.05 c, fixed controls
+    return {name: limitcycle.run(p, t_end_s=t_end) for name, (p, t_end) in VEHICLES.items()}
 
 
-def test_fig2a_small_disturbance_grows_into_a_bounded_cycle_without_contact(cycle_run):
-    t0, tr = cycle_run
+@pytest.mark.parametrize("name", VEHICLES)
+def test_fig2a_small_disturbance_grows_into_a_bounded_cycle_without_contact(cycle_runs, name):
+    p, t_end = VEHICLES[name]
+    t0, tr = cycle_runs[name]
     assert 0.5 < t0.h_over_c < 2.0  # the note's transition regime
     t, y = tr.t, tr.y
-    assert t[-1] == pytest.approx(limitcycle.T_END_S)  # no early stop at contact
+    assert t[-1] == pytest.approx(t_end)  # no early stop at contact
     h = heights(y)
     first = t < 30.0
     last = t >= t[-1] - 150.0
     before = (t >= t[-1] - 650.0) & (t < t[-1] - 500.0)
     # grows: from the 0.05 c disturbance to a cycle much larger than it
-    assert np.ptp(h[last]) > 20 * np.ptp(h[first])
+    assert np.ptp(h[last]) > 10 * np.ptp(h[first])
     # bounded and settled: the same height range now as 500 s earlier
     assert np.ptp(h[last]) == pytest.approx(np.ptp(h[before]), rel=0.01)
     assert h.max() < 20.0
     # an oscillation in height and in pitch, around the trim height
     assert h[last].min() < t0.h_over_c < h[last].max()
-    assert np.degrees(np.ptp(y[last, 2])) > 5.0
+    assert np.degrees(np.ptp(y[last, 2])) > 2.0
     # no part of the craft touches the surface, over the whole run
-    assert lowest_point(y).min() > 0.0
+    assert lowest_point(y, p).min() > 0.0
 
 
-def test_fig2a_early_growth_is_the_linear_p_branch_instability(cycle_run):
-    t0, tr = cycle_run
+def test_fig2a_propeller_cycle_stays_in_the_transition_regime_the_default_does_not(cycle_runs):
+    # X113_PROPELLER: the whole run, start to settled cycle, within roughly 0.5 < h/c < 2
+    _, tr = cycle_runs["X113_PROPELLER"]
+    h = heights(tr.y)
+    assert 0.4 < h.min() and h.max() < 2.5
+    last = tr.t >= tr.t[-1] - 150.0
+    assert np.ptp(h[last]) > 1.0  # a real cycle across the regime, not a decay to the trim
+    assert lowest_point(tr.y, X113_PROPELLER).min() > 0.3
+    # X113: bounded and clear of the surface, but far outside the regime on both sides
+    _, tr = cycle_runs["X113"]
+    h = heights(tr.y)
+    last = tr.t >= tr.t[-1] - 150.0
+    assert h[last].max() > 5.0 and h[last].min() < 0.3
+    assert h.max() < 20.0 and lowest_point(tr.y, X113).min() > 0.0
+
+
+@pytest.mark.parametrize("name", VEHICLES)
+def test_fig2a_early_growth_is_the_linear_p_branch_instability(cycle_runs, name):
+    p, _ = VEHICLES[name]
+    t0, tr = cycle_runs[name]
     h = heights(tr.y)
     # Independent: the unstable oscillatory eigenvalue of the Jacobian at the trim.
-    ev = np.linalg.eigvals(state_matrix(t0.h_over_c, P))
-    sigma = max(e.real for e in ev if e.imag > 1e-6) / P.t_n  # per second
+    ev = np.linalg.eigvals(state_matrix(t0.h_over_c, p))
+    sigma = max(e.real for e in ev if e.imag > 1e-6) / p.t_n  # per second
     assert sigma > 0
     # Measured: log growth of the height maxima while the oscillation is small,
     # after the aperiodic transient of the start (time constant ~14 s) has died out.
@@ -83,9 +109,11 @@ def test_fig2a_early_growth_is_the_linear_p_branch_instability(cycle_run):
     assert slope == pytest.approx(sigma, rel=0.1)
 
 
-def test_fig2a_cycle_attracts_from_outside(cycle_run):
-    _, tr_in = cycle_run
-    _, tr_out = limitcycle.run(dh=0.0, dv=limitcycle.OUTSIDE_DV)
+@pytest.mark.parametrize("name", VEHICLES)
+def test_fig2a_cycle_attracts_from_outside(cycle_runs, name):
+    p, t_end = VEHICLES[name]
+    _, tr_in = cycle_runs[name]
+    _, tr_out = limitcycle.run(p, dh=0.0, dv=limitcycle.OUTSIDE_DV, t_end_s=t_end)
     h_in, h_out = heights(tr_in.y), heights(tr_out.y)
     last = tr_in.t >= tr_in.t[-1] - 150.0
     # starts outside the final cycle ...
@@ -94,7 +122,19 @@ def test_fig2a_cycle_attracts_from_outside(cycle_run):
     # ... and ends on the same one
     assert h_out[last].max() == pytest.approx(h_in[last].max(), abs=2e-3)
     assert h_out[last].min() == pytest.approx(h_in[last].min(), abs=2e-3)
-    assert lowest_point(tr_out.y).min() > 0.0
+    assert lowest_point(tr_out.y, p).min() > 0.0
+
+
+def test_fig1_propeller_thrust_narrows_the_unstable_band():
+    # The price of the propeller's small cycle: trims the default cannot hold (Fig. 1's
+    # band 0.55-1.81 c) become stable with k = 0.5, while h/c = 1 stays unstable.
+    def unstable(h, p):
+        return np.linalg.eigvals(state_matrix(h, p)).real.max() > 0.0
+
+    assert unstable(1.0, X113) and unstable(1.0, X113_PROPELLER)
+    for h in (0.58, 1.5):
+        assert unstable(h, X113)
+        assert not unstable(h, X113_PROPELLER)
 
 
 # -- Fig. 2b: automatic flare -------------------------------------------------------------------
@@ -189,9 +229,11 @@ def test_gust_upgust_accelerates_up_and_short_period_model_fits_out_of_ground_ef
     assert gust.ONSET_S < t[i_pk] < t_gust_end
     lin = gust.linear_pair(5.0, alpha_peak=alpha, t_s=t)
     scale = np.abs(a_nl).max()
-    # short-period-only: close (its speed freeze costs ~12 % here, see docs/paper.md)
-    assert lin["short_period"].max() == pytest.approx(a_nl.max(), rel=0.15)
-    assert np.abs(lin["short_period"] - a_nl).max() < 0.2 * scale
+    # short-period-only: close, now that the gust tilts lift and drag (lift forward
+    # cancels the C_Da drag rise, so freezing the speed costs little: ~2 %; it was 12 %
+    # before the tilt)
+    assert lin["short_period"].max() == pytest.approx(a_nl.max(), rel=0.05)
+    assert np.abs(lin["short_period"] - a_nl).max() < 0.05 * scale
     # the full linear model from the same Jacobians: the nonlinear run to ~1 %
     assert np.abs(lin["full"] - a_nl).max() < 0.02 * scale
 
@@ -205,7 +247,7 @@ def test_gust_short_period_model_misses_the_ground():
         err[h0] = np.abs(lin["short_period"] - a_nl).max() / np.abs(a_nl).max()
         assert np.abs(lin["full"] - a_nl).max() < 0.06 * np.abs(a_nl).max()
     # in ground effect the height stiffness acts within the gust: the 2-state model fails
-    assert err[0.2] > 2.0 * err[5.0]
+    assert err[0.2] > 0.2 > 5.0 * err[5.0]
 
 
 # -- the command --------------------------------------------------------------------------------

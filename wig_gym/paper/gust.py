@@ -18,7 +18,10 @@ Jacobians of the nonlinear model at the level trim:
   with the whole-aircraft ``C_La``/``C_ma`` at once, and ``alpha_gust_tail -
   alpha_gust_wing`` with the tail's share ``a_t S_t/S`` and ``-a_t (S_t/S) l_t/c``:
   so until the tail reaches the gust only the wing's part acts (Eq. 2) and the
-  tail's lift and moment (Eq. 3) follow ``T`` later.
+  tail's lift and moment (Eq. 3) follow ``T`` later. The wing's gust angle also
+  tilts lift forward and drag up (``c_L v^2 alpha_g`` in ``v'``, ``c_D v^2 alpha_g``
+  in the lift equation), so ``G`` contains that tilt; ``compare`` reports both linear
+  models' peaks without it, to show what it changes.
 * Short period: speed and height frozen (``dv = dz = 0``, the phugoid and the
   height mode are slow), and ``gamma`` eliminated through ``alpha = theta -
   gamma``. At level flight the ``gamma`` and ``theta`` columns of the ``gamma'``
@@ -209,20 +212,27 @@ def compare(h0: float, params: VehicleParams = X113, alpha_peak: float = ALPHA_P
         out[f"{name}_min_g"] = float(lin[name].min())
         out[f"{name}_max_error"] = float(np.abs(e).max() / scale)
         out[f"{name}_rms_error"] = float(np.sqrt(np.mean(e**2)) / scale)
-    # What-if (linear only, not in the physics core): the model applies a vertical gust
-    # as an angle-of-attack increment but keeps the aerodynamic force in the axes of
-    # the inertial velocity; rotating it with the relative wind tilts the lift forward
-    # by alpha_g, adding c_L v^2 alpha_g to dv/dtau. That nearly cancels the C_Da
-    # drag rise (C_L0 = 0.9 vs C_Da = 0.86) and with it the speed loss in the gust.
+    # Counterfactual (linear only): the physics core tilts lift and drag by the wing's
+    # gust angle (lift forward by c_L v^2 alpha_g in dv/dtau, drag up by c_D v^2 alpha_g
+    # in the lift equation). Without that tilt, the C_Da drag rise of the gust goes
+    # uncancelled (C_L0 = 0.9 vs C_Da = 0.86) and the craft loses speed in the gust:
+    # this is how much the tilt changes each linear model's peak.
     t0 = trim(h0, params)
-    full = full_linear(t0)
-    g_w = full.g_w.copy()
-    g_w[0] += t0.cl * t0.v**2
-    tilt = dataclasses.replace(full, g_w=g_w)
+    co = get_model(params).coefficients(np.array([t0.state]), np.array([t0.control]))
+    tilt_v = float(co["c_L"][0]) * t0.v**2  # d(v')/d(alpha_gust_wing) of the tilt
+    tilt_gamma = float(co["c_D"][0]) * t0.v  # d(gamma')/d(alpha_gust_wing), c_D v^2 / v
     tau = (nl["t"] - ONSET_S) / params.t_n
     delay = params.tail_arm_over_c / (params.mu * t0.v)
-    out["full_with_force_tilt_peak_g"] = float(
-        linear_response(tilt, tau, alpha_peak / T_I, T_I, delay).max())
+    for name, lin_model, i_v, i_gamma in (("full", full_linear(t0), 0, 1),
+                                          ("short_period", short_period(t0), None, 0)):
+        g_w = lin_model.g_w.copy()
+        if i_v is not None:
+            g_w[i_v] -= tilt_v
+        # alpha' = q - gamma' in the short-period model: its alpha row is -gamma'.
+        g_w[i_gamma] -= tilt_gamma if name == "full" else -tilt_gamma
+        untilted = dataclasses.replace(lin_model, g_w=g_w, d_w=lin_model.d_w - t0.v * tilt_gamma)
+        out[f"{name}_without_force_tilt_peak_g"] = float(
+            linear_response(untilted, tau, alpha_peak / T_I, T_I, delay).max())
     ev = lin["short_period_eigenvalues"]
     w = float(np.abs(ev).max())
     out["short_period_freq_per_tau"] = w

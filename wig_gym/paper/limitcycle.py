@@ -192,8 +192,9 @@ def measure(params: VehicleParams = X113, h0: float = H0, dh: float = DH0,
 
 def phugoid_damping_causes(params: VehicleParams = X113, h: float = 10.0) -> dict[str, float]:
     """Damping ratio of the phugoid far from the ground in the note's own linear model
-    (Table 1 at ``h``), and with one ingredient changed at a time: ``C_Da = 0``, twice
-    ``mu``, the what-if thrust slope; and the Lanchester estimate ``C_D/(sqrt 2 C_L)``."""
+    (Table 1 at ``h``, the vehicle's ``mu``, ``i_y`` and thrust slope), and with one
+    ingredient changed at a time: ``C_Da = 0``, twice ``mu``, the thrust slope of
+    ``X113_PROPELLER``; and the Lanchester estimate ``C_D/(sqrt 2 C_L)``."""
     d = table_derivatives(h)
     v0 = 1.0 / math.sqrt(d["CL0"])
 
@@ -203,11 +204,12 @@ def phugoid_damping_causes(params: VehicleParams = X113, h: float = 10.0) -> dic
         return float(-p.real / abs(p))
 
     t_w = d["CD0"] * v0 * v0  # T/W in level flight = drag
+    dtdv = -params.thrust_speed_slope * t_w  # d(T/W)/dv of the vehicle's thrust law
     return {
-        "zeta_P_note_model_h10": zeta(d, params.mu, 0.0),
-        "zeta_P_note_model_h10_CDa_0": zeta({**d, "CDa": 0.0}, params.mu, 0.0),
-        "zeta_P_note_model_h10_2mu": zeta(d, 2.0 * params.mu, 0.0),
-        "zeta_P_note_model_h10_k_what_if": zeta(d, params.mu, -WHAT_IF_SLOPE * t_w),
+        "zeta_P_note_model_h10": zeta(d, params.mu, dtdv),
+        "zeta_P_note_model_h10_CDa_0": zeta({**d, "CDa": 0.0}, params.mu, dtdv),
+        "zeta_P_note_model_h10_2mu": zeta(d, 2.0 * params.mu, dtdv),
+        "zeta_P_note_model_h10_propeller_k": zeta(d, params.mu, -WHAT_IF_SLOPE * t_w),
         "zeta_P_lanchester_h10": d["CD0"] / (math.sqrt(2.0) * d["CL0"]),
     }
 
@@ -285,12 +287,12 @@ def vehicle(params: VehicleParams = X113, t_end_s: float = T_END_S
 
 def _log_heights(a: Any, axis: str) -> None:
     """Log scale with plain height labels (0.1, 0.2, 0.5, 1, 2, 5, 10)."""
-    from matplotlib.ticker import FixedLocator, NullFormatter, NullLocator, ScalarFormatter
+    from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter, NullLocator
 
     ax_ = a.yaxis if axis == "y" else a.xaxis
     (a.set_yscale if axis == "y" else a.set_xscale)("log")
     ax_.set_major_locator(FixedLocator([0.02, 0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10]))
-    ax_.set_major_formatter(ScalarFormatter())
+    ax_.set_major_formatter(FuncFormatter(lambda x, _: f"{x:g}"))
     ax_.set_minor_locator(NullLocator())
     ax_.set_minor_formatter(NullFormatter())
 
