@@ -80,3 +80,14 @@ def test_eval_quick_end_to_end(tmp_path):
     assert (out / "results.csv").is_file() and (out / "results.md").is_file()
     assert len(list(out.glob("*.png"))) >= 4
     assert "WIGFlare-v0" in r.stdout and "| pid |" in r.stdout
+
+
+def test_rl_zoo3_trains_with_our_hyperparameters(tmp_path):
+    pytest.importorskip("rl_zoo3")
+    r = subprocess.run([sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env",
+                        "WIGThrustAltitude-v0", "--gym-packages", "wig_gym", "-n", "1024",
+                        "--conf-file", str(ROOT / "hyperparams" / "ppo.yml"), "-f",
+                        str(tmp_path), "--eval-freq", "-1", "--seed", "1"],
+                       capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert list(tmp_path.glob("ppo/WIGThrustAltitude-v0_*/WIGThrustAltitude-v0.zip"))
