@@ -163,7 +163,14 @@ def _array_lookup(tables: AeroTables):
         np.minimum(i, n - 1, out=i)
         t = u - i
         c = rows.take(i, axis=1)
-        return tuple(((c[c3] * t + c[c2]) * t + c[c1]) * t + c[c0])
+        # Horner in place (same operations, same rounding as the scalar path).
+        r = c[c3] * t
+        r += c[c2]
+        r *= t
+        r += c[c1]
+        r *= t
+        r += c[c0]
+        return tuple(r)
 
     return lookup
 
