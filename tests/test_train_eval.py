@@ -91,3 +91,17 @@ def test_rl_zoo3_trains_with_our_hyperparameters(tmp_path):
                        capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
     assert list(tmp_path.glob("ppo/WIGThrustAltitude-v0_*/WIGThrustAltitude-v0.zip"))
+
+
+def test_same_seed_gives_the_same_policy(tmp_path):
+    import torch
+    from stable_baselines3 import PPO
+
+    finals = []
+    for run in ("a", "b"):
+        cfg = RunConfig(env_id="WIGThrustAltitude-v0", algo="ppo", seed=7, timesteps=2048,
+                        n_envs=4, out_dir=tmp_path / run, checkpoint_freq=10**6,
+                        eval_freq=10**6, progress_bar=False, tensorboard=False)
+        finals.append(PPO.load(train(cfg), device="cpu").policy.state_dict())
+    assert finals[0].keys() == finals[1].keys()
+    assert all(torch.equal(finals[0][k], finals[1][k]) for k in finals[0])
