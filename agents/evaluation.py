@@ -167,7 +167,7 @@ def evaluate(env_ids: Sequence[str] = ENV_IDS, controllers: Iterable[str] | None
         rows = []
         for i, seed in enumerate(seeds_for_level(level, n_episodes)):
             tr = run_episode(env, policy, seed, options={"gust_level": level})
-            rows.append(episode_metrics(tr, band, getattr(tr, "h_start_m", None)))
+            rows.append(episode_metrics(tr, band, tr.h_start_m))
             if i == keep_traces_seed_index and level == levels[0]:
                 traces.setdefault(env_id, {})[name] = tr
             if bar is not None:

@@ -37,6 +37,7 @@ class Trajectory:
     surface_contact: bool
     terminated: bool
     extra: dict[str, np.ndarray] | None = None
+    h_start_m: float | None = None  # height before the first step
 
     def __post_init__(self) -> None:
         n = len(self.t)

@@ -40,6 +40,5 @@ def run_episode(env: Any, policy: Any, seed: int, options: dict[str, Any] | None
     tr = Trajectory(t=np.array(t), h=np.array(h), ref=np.array(ref), actions=np.array(acts),
                     rewards=np.array(rews), success=bool(info["success"]),
                     surface_contact=bool(info["surface_contact"]), terminated=bool(terminated),
-                    extra={k: np.array(v) for k, v in extra.items()})
-    tr.h_start_m = h0  # type: ignore[attr-defined]
+                    extra={k: np.array(v) for k, v in extra.items()}, h_start_m=h0)
     return tr
