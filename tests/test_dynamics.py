@@ -72,6 +72,7 @@ def test_scalar_and_batched_steps_are_bit_identical():
     base = np.array(trim(0.6).state)
     y = base + rng.normal(0, 1, (n, 6)) * [0.05, 0.05, 0.05, 0.2, 0.01, 1.0]
     y[:, 4] = np.abs(y[:, 4])
+    y[::3, 2] = y[::3, 1] + rng.uniform(0.25, 0.45, len(y[::3]))  # through the stall ramp
     u = np.column_stack([rng.uniform(0, 1, n), rng.normal(0, 0.1, n)])
     g = rng.normal(0, 0.03, (n, 3))
     dt = 0.04

@@ -64,6 +64,7 @@ class _Backend:
     maximum: Callable[[Any, float], Any]
     minimum: Callable[[Any, float], Any]
     lookup: Callable[[Any], tuple[Any, ...]]
+    scalar: bool
 
 
 def _make_rhs(params: VehicleParams, backend: _Backend):
@@ -87,6 +88,21 @@ def _make_rhs(params: VehicleParams, backend: _Backend):
     d_stall = params.stall_drag
     cmq = _CMQ
 
+    def ramp_formula(xs):
+        # Smooth ramp max(xs, 0): a C2 quintic blend on +-w, exactly zero below -w, so
+        # trim derivatives are untouched by the stall.
+        u = (minimum(maximum(xs, -w), w) + w) * inv_w2
+        uu = u * u
+        return w2 * (uu * u - 0.5 * uu * uu) + maximum(xs, w) - w
+
+    if backend.scalar:
+        def ramp(xs):
+            # The formula gives exactly +0.0 below -w (u = 0, then w - w); skipping it
+            # there keeps the float path bit-identical to the array path, and fast.
+            return 0.0 if xs <= -w else ramp_formula(xs)
+    else:
+        ramp = ramp_formula
+
     def rhs(v, gam, th, q, z, thr, de, agw, agt, ug):
         h = maximum(mu * z, 0.0)  # aerodynamics frozen at surface contact
         s = 1.0 / (1.0 + h)
@@ -99,12 +115,7 @@ def _make_rhs(params: VehicleParams, backend: _Backend):
         da = alpha - a_t
         de_rel = de - e_t
         dtail = agt - agw  # the tail sees the gust later than the wing
-        # Smooth ramp max(alpha - alpha_stall, 0): a C2 quintic blend on +-w, exactly
-        # zero below alpha_stall - w, so trim derivatives are untouched by the stall.
-        xs = alpha - a_stall
-        u = (minimum(maximum(xs, -w), w) + w) * inv_w2
-        uu = u * u
-        sp = w2 * (uu * u - 0.5 * uu * uu) + maximum(xs, w) - w
+        sp = ramp(alpha - a_stall)
         c_l = cl0 + cla * da + cl_de * de_rel + cl_tail * dtail - 2.0 * cla * sp
         c_d = d_t + (cda + kd * da) * da + d_stall * sp
         thrust = thr * t_max * maximum(1.0 - t_slope * (va - v_ref), 0.0)
@@ -188,9 +199,9 @@ class Model:
         self.params = params
         self.tables = build_tables(params)
         self._rhs_f = _make_rhs(params, _Backend(math.sin, math.cos, max, min,
-                                                 _scalar_lookup(self.tables)))
+                                                 _scalar_lookup(self.tables), True))
         self._rhs_a = _make_rhs(params, _Backend(np.sin, np.cos, np.maximum, np.minimum,
-                                                 _array_lookup(self.tables)))
+                                                 _array_lookup(self.tables), False))
 
     # -- batched ---------------------------------------------------------
     def rhs_batch(self, state: np.ndarray, control: np.ndarray,
