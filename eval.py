@@ -2,6 +2,11 @@
 
 Prints the results table and writes ``results.csv``, ``results.md`` and PNG plots to
 ``--out`` (default ``out/eval``). See ``agents/evaluation.py`` for the test set.
+
+``python eval.py --sweep RESULTS_DIR [--episodes 5] [--levels ...]`` instead evaluates every
+trial of a Ray Tune sweep (``train.py sweep``) and writes IQMs with stratified-bootstrap
+95 % CIs and performance profiles to ``--out`` (default ``RESULTS_DIR/eval``); see
+``docs/sweeps.md``.
 """
 
 from __future__ import annotations
@@ -24,9 +29,17 @@ def main(argv: list[str] | None = None) -> int:
                              "lqr, or a shipped policy's algorithm name)")
     parser.add_argument("--levels", nargs="+", default=None, choices=LEVELS)
     parser.add_argument("--episodes", type=int, default=None)
-    parser.add_argument("--out", type=Path, default=Path("out/eval"))
+    parser.add_argument("--out", type=Path, default=None,
+                        help="output folder (default out/eval, or RESULTS_DIR/eval with --sweep)")
     parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--sweep", type=Path, default=None, metavar="RESULTS_DIR",
+                        help="aggregate a train.py sweep: evaluate each trial's final policy "
+                             "(default 5 episodes per level) and report IQMs with "
+                             "stratified-bootstrap CIs")
     args = parser.parse_args(argv)
+    if args.sweep is not None:
+        return sweep_eval(args, parser)
+    args.out = args.out or Path("out/eval")
     levels = args.levels or (["light"] if args.quick else list(LEVELS))
     n = args.episodes or (5 if args.quick else 50)
     if n < 1:
@@ -38,6 +51,30 @@ def main(argv: list[str] | None = None) -> int:
     plots = plot(results, traces, args.out)
     print(md_path.read_text())
     print(f"wrote {csv_path}, {md_path} and {len(plots)} plots in {time.time() - t0:.0f} s")
+    return 0
+
+
+def sweep_eval(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from agents.sweep import evaluate_sweep, summarise, write_sweep_report
+
+    if not args.sweep.is_dir():
+        parser.error(f"--sweep {args.sweep}: no such folder")
+    levels = args.levels or (["light"] if args.quick else list(LEVELS))
+    n = args.episodes or 5
+    if n < 1:
+        parser.error("--episodes must be >= 1")
+    t0 = time.time()
+    try:
+        rows = evaluate_sweep(args.sweep, levels, n, progress=not args.no_progress)
+    except FileNotFoundError as e:
+        parser.error(str(e))
+    if not rows:
+        parser.error(f"--sweep {args.sweep}: no complete trials to evaluate")
+    summary = summarise(rows)
+    paths = write_sweep_report(rows, summary, args.out or args.sweep / "eval")
+    print(paths[2].read_text())
+    print(f"{len(rows)} trials x {n * len(levels)} episodes; wrote "
+          f"{', '.join(str(p) for p in paths)} in {time.time() - t0:.0f} s")
     return 0
 
 

@@ -7,6 +7,10 @@ command-line values override them. Runs write to ``--out/<env>_<algo>_seed<seed>
 TensorBoard logs (``tb/``), checkpoints (``checkpoints/``, written atomically with a
 ``latest.json`` pointer), the best model by periodic evaluation (``best/``) and
 ``final.zip``. ``--resume`` continues from the latest checkpoint after a kill.
+
+Sweeps on Ray Tune (tasks x algorithms x seeds, see ``docs/sweeps.md``)::
+
+    python train.py sweep --config sweeps/example.yml [--address ray://...] [--restore]
 """
 
 from __future__ import annotations
@@ -19,7 +23,43 @@ from pathlib import Path
 from agents.training import ALGOS, RunConfig, train
 
 
+def sweep_main(argv: list[str]) -> int:
+    """``train.py sweep``: run a sweep yml on Ray Tune (``agents/sweep.py``)."""
+    parser = argparse.ArgumentParser(prog="train.py sweep",
+                                     description="Run a tasks x algorithms x seeds sweep on "
+                                                 "Ray Tune (docs/sweeps.md).")
+    parser.add_argument("--config", type=Path, required=True, help="sweeps/<name>.yml")
+    parser.add_argument("--storage", type=Path, default=None,
+                        help="override the yml's storage path (default runs/sweeps/<name>); "
+                             "on a cluster it must be a path every node sees")
+    parser.add_argument("--address", default=None,
+                        help="join an existing Ray cluster (e.g. auto or ray://host:10001) "
+                             "instead of starting local Ray")
+    parser.add_argument("--num-cpus", type=int, default=None,
+                        help="CPUs for local Ray (default: the yml's num_cpus, else 2)")
+    parser.add_argument("--restore", action="store_true",
+                        help="resume the previous Tune experiment with Tuner.restore")
+    parser.add_argument("--verbose", type=int, default=1, choices=(0, 1, 2))
+    args = parser.parse_args(argv)
+    from agents.sweep import load_sweep_config, run_sweep
+
+    try:
+        cfg = load_sweep_config(args.config, args.storage)
+    except (ValueError, KeyError, FileNotFoundError) as e:
+        parser.error(str(e))
+    if args.num_cpus is not None:
+        cfg.num_cpus = args.num_cpus
+    summary = run_sweep(cfg, address=args.address, restore=args.restore, verbose=args.verbose)
+    print(f"sweep {cfg.name}: {summary['trials']} trials, {summary['already_complete']} "
+          f"already complete, {summary['ran']} run, {summary['errors']} errors, "
+          f"{summary['wall_time_s']:.0f} s; results in {cfg.storage}")
+    return 1 if summary["errors"] else 0
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] == "sweep":
+        return sweep_main(argv[1:])
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--env", default="WIGHeight-v0")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from wig_gym.physics import DEFAULT_DT_SECONDS, X113, get_model, trim
+from wig_gym.physics import DEFAULT_DT_SECONDS, X113, X113_PROPELLER, get_model, trim
 
 MODEL = get_model(X113)
 
@@ -66,7 +66,9 @@ def test_rk4_matches_solve_ivp_over_60_seconds(h0):
     assert np.ptp(expected) * X113.mu > 0.02
 
 
-def test_scalar_and_batched_steps_are_bit_identical():
+@pytest.mark.parametrize("params", [X113, X113_PROPELLER])
+def test_scalar_and_batched_steps_are_bit_identical(params):
+    model = get_model(params)
     rng = np.random.default_rng(7)
     n = 257
     base = np.array(trim(0.6).state)
@@ -76,12 +78,12 @@ def test_scalar_and_batched_steps_are_bit_identical():
     u = np.column_stack([rng.uniform(0, 1, n), rng.normal(0, 0.1, n)])
     g = rng.normal(0, 0.03, (n, 3))
     dt = 0.04
-    batch = MODEL.step_batch(y, u, dt, g, substeps=3)
-    single = np.array([MODEL.step_scalar(tuple(y[i]), tuple(u[i]), dt, tuple(g[i]), substeps=3)
+    batch = model.step_batch(y, u, dt, g, substeps=3)
+    single = np.array([model.step_scalar(tuple(y[i]), tuple(u[i]), dt, tuple(g[i]), substeps=3)
                        for i in range(n)])
     np.testing.assert_array_equal(batch, single)
     # Also against a batch of one (NumPy's tail loops).
-    np.testing.assert_array_equal(MODEL.step_batch(y[:1], u[:1], dt, g[:1], substeps=3),
+    np.testing.assert_array_equal(model.step_batch(y[:1], u[:1], dt, g[:1], substeps=3),
                                   single[:1])
 
 

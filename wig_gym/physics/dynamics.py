@@ -95,6 +95,14 @@ def _make_rhs(params: VehicleParams, backend: _Backend):
         uu = u * u
         return w2 * (uu * u - 0.5 * uu * uu) + maximum(xs, w) - w
 
+    if t_slope == 0.0:
+        def thrust_of(thr, va):
+            # Equal to the general law bit for bit: the factor there is exactly 1.0.
+            return thr * t_max
+    else:
+        def thrust_of(thr, va):
+            return thr * t_max * maximum(1.0 - t_slope * (va - v_ref), 0.0)
+
     if backend.scalar:
         def ramp(xs):
             # The formula gives exactly +0.0 below -w (u = 0, then w - w); skipping it
@@ -118,7 +126,7 @@ def _make_rhs(params: VehicleParams, backend: _Backend):
         sp = ramp(alpha - a_stall)
         c_l = cl0 + cla * da + cl_de * de_rel + cl_tail * dtail - 2.0 * cla * sp
         c_d = d_t + (cda + kd * da) * da + d_stall * sp
-        thrust = thr * t_max * maximum(1.0 - t_slope * (va - v_ref), 0.0)
+        thrust = thrust_of(thr, va)
         # Lift and drag act normal and parallel to the air-relative velocity, which a
         # vertical gust tilts by agw from the flight path: lift tilts forward and drag
         # upward (small-angle, |agw| << 1). Without this the gust's drag rise would go
