@@ -109,7 +109,10 @@ def _make_rhs(params: VehicleParams, backend: _Backend):
             # there keeps the float path bit-identical to the array path, and fast.
             return 0.0 if xs <= -w else ramp_formula(xs)
     else:
-        ramp = ramp_formula
+        def ramp(xs):
+            # Whole batch below the stall (the usual case): the formula would give +0.0
+            # everywhere, and a scalar +0.0 broadcasts to exactly the same results.
+            return 0.0 if xs.max() <= -w else ramp_formula(xs)
 
     def rhs(v, gam, th, q, z, thr, de, agw, agt, ug):
         h = maximum(mu * z, 0.0)  # aerodynamics frozen at surface contact
