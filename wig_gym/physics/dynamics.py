@@ -230,8 +230,11 @@ class Model:
         y = np.ascontiguousarray(np.asarray(state, dtype=float).T)  # (6, N): rows contiguous
         u = np.asarray(control, dtype=float)
         n = y.shape[1]
-        g = np.zeros((N_GUST, n)) if gust is None else np.asarray(gust, dtype=float).T
-        thr, de = np.broadcast_to(u[:, 0], (n,)), np.broadcast_to(u[:, 1], (n,))
+        # Contiguous rows: each is read by many ufuncs per stage; strided views are slower.
+        g = (np.zeros((N_GUST, n)) if gust is None
+             else np.ascontiguousarray(np.asarray(gust, dtype=float).T))
+        uc = np.ascontiguousarray(np.broadcast_to(u, (n, N_CONTROL)).T)
+        thr, de = uc[0], uc[1]
         for _ in range(substeps):
             y = self._rk4_rows(y, thr, de, g[0], g[1], g[2], dt)
         return y.T.copy()
