@@ -66,7 +66,7 @@ def _trim_cached(params: VehicleParams, h_over_c: float) -> tuple[float, float, 
 
 
 def trim_at(params: VehicleParams, h_over_c: float) -> tuple[float, float, float, float]:
-    """``(throttle, elevator, theta, v)`` of the reference trim, cached on a 1 mm grid."""
+    """``(throttle, elevator, theta, v)`` of the reference trim, cached on a 1e-4 chord grid."""
     h = float(np.clip(h_over_c, 0.03, 20.0))
     return _trim_cached(params, round(h, 4))
 

@@ -21,6 +21,7 @@ from gymnasium import spaces
 from wig_gym.physics import X113, VehicleParams, get_model
 
 from . import constants as C
+from ._pickling import RebuildOnUnpickle
 from .gusts import (
     N_NOISE,
     N_STEP_FIELDS,
@@ -98,7 +99,7 @@ def parse_action(action: Any, dim: int) -> list[float]:
     return [min(max(x, -1.0), 1.0) for x in a.tolist()]
 
 
-class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
+class WIGEnv(RebuildOnUnpickle, gym.Env[np.ndarray, np.ndarray]):
     """Base class of the three WIG tasks; see the subclasses for their documentation.
 
     Common to all three:
@@ -243,17 +244,6 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
         self._inputs = make_gust_input(FLOAT, self.params)
         self._turb_init, self._turb_step = make_turbulence(
             turbulence_coefficients(self.params, getattr(self, "_ep_level", "none")))
-
-    def __getstate__(self) -> dict[str, Any]:
-        state = self.__dict__.copy()
-        for k in self._UNPICKLED:
-            state.pop(k, None)
-        return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
-        self._window = None
-        self._build()
 
     # -- Gymnasium API -------------------------------------------------------------------
     def reset(self, *, seed: int | None = None,

@@ -30,6 +30,7 @@ from gymnasium.vector.utils import batch_space
 from wig_gym.physics import X113, VehicleParams, get_model
 
 from . import constants as C
+from ._pickling import RebuildOnUnpickle
 from .core import _DEG, _STEPS_PER_S, WIGEnv, WIGFlareEnv, WIGHeightEnv, WIGThrustAltitudeEnv
 from .gusts import (
     N_NOISE,
@@ -57,7 +58,7 @@ def _autoreset_mode(value: object) -> AutoresetMode:
                      f"AutoresetMode, got {value!r}")
 
 
-class WIGVectorEnv(VectorEnv):
+class WIGVectorEnv(RebuildOnUnpickle, VectorEnv):
     """``num_envs`` copies of a WIG task, stepped as one batch.
 
     Same arguments as the single env (:class:`~wig_gym.envs.core.WIGEnv` and its
@@ -159,16 +160,6 @@ class WIGVectorEnv(VectorEnv):
         self._turb_init, self._turb_step = make_turbulence(tuple(self._tc))
         self._gust_fn = make_discrete_gust(ARRAY, self.params)
         self._inputs = make_gust_input(ARRAY, self.params)
-
-    def __getstate__(self) -> dict[str, Any]:
-        state = self.__dict__.copy()
-        for k in self._UNPICKLED:
-            state.pop(k, None)
-        return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
-        self._build()
 
     # -- reset ---------------------------------------------------------------------------
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
