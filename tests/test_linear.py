@@ -92,6 +92,24 @@ def test_model_derivatives_read_back_table_1():
         assert cmh == pytest.approx(TABLE1["Cmh"][i], rel=1e-3)
 
 
+@pytest.mark.parametrize("scale", [0.9, 1.1])
+def test_cm_alpha_scale_scales_only_the_pitch_stiffness(scale):
+    params = X113.__class__(cm_alpha_scale=scale)
+    for i, h in enumerate(HEIGHTS):
+        if not math.isfinite(h):
+            continue
+        cla, clh, cma, cmh = model_derivatives(h, params)
+        assert cma == pytest.approx(scale * TABLE1["Cma"][i], rel=1e-3)
+        assert cla == pytest.approx(TABLE1["CLa"][i], rel=1e-3)
+        assert clh == pytest.approx(TABLE1["CLh"][i], rel=1e-3)
+        assert cmh == pytest.approx(TABLE1["Cmh"][i], rel=1e-3)
+
+
+def test_cm_alpha_scale_is_range_checked():
+    with pytest.raises(ValueError, match="cm_alpha_scale"):
+        X113.__class__(cm_alpha_scale=0.0)
+
+
 HS = np.geomspace(0.05, 5.0, 121)
 
 

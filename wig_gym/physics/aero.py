@@ -132,7 +132,7 @@ def _trim_curve_rhs(params: VehicleParams, rows: dict[str, _Row]):
     def rhs(s: float, y: np.ndarray) -> np.ndarray:
         # d/ds of (alpha_t, eta_t, D_t); dh/ds = -1/s**2 cancels the s**2 scaling.
         m[0, 0], m[0, 1] = rows["CLa"](s), params.cl_de
-        m[1, 0], m[1, 1] = rows["Cma"](s), params.cm_de
+        m[1, 0], m[1, 1] = params.cm_alpha_scale * rows["Cma"](s), params.cm_de
         g = np.array([rows["CLh"].base(s), rows["Cmh"].base(s)])
         da, de = np.linalg.solve(m, g)
         dd = -rows["CDh"].base(s) + rows["CDa"](s) * da
@@ -168,7 +168,7 @@ def build_tables(params: VehicleParams, n: int = GRID_INTERVALS) -> AeroTables:
         "CLa": rows["CLa"](knots),
         "alpha_t": alpha_t,
         "eta_t": eta_t,
-        "Cma": rows["Cma"](knots),
+        "Cma": params.cm_alpha_scale * rows["Cma"](knots),
         "Cmad": rows["Cmad"](knots),
         "Dt": d_t,
         "CDa": cda,

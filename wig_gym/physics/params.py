@@ -57,6 +57,9 @@ class VehicleParams:
         stall_width: half-width of the smooth stall break (rad); the stall terms
             are exactly zero below ``alpha_stall - stall_width``.
         stall_drag: post-stall drag rise per radian beyond ``alpha_stall``.
+        cm_alpha_scale: factor on Table 1's ``C_m,alpha`` row at every height (1 is the
+            table; 0.9 and 1.1 are the +-10 % model errors the baselines are tested
+            against). The trim curve follows it; ``C_m,h`` is left as tabulated.
         tail_lift_slope: lift-curve slope of the horizontal tail, per rad.
         tail_area_ratio: horizontal-tail to wing area ``S_t/S_w``.
         tail_arm_over_c: tail arm over mean chord ``l_t/c`` (gust delay and tail share).
@@ -79,6 +82,7 @@ class VehicleParams:
     alpha_stall: float = 0.35
     stall_width: float = 0.03
     stall_drag: float = 1.0
+    cm_alpha_scale: float = 1.0
     tail_lift_slope: float = 2.5
     tail_area_ratio: float = 0.2
     tail_arm_over_c: float = 2.5
@@ -101,6 +105,7 @@ class VehicleParams:
         _check_range("alpha_stall", self.alpha_stall, 0.05, 1.0)
         _check_range("stall_width", self.stall_width, 0.0, 0.2, lo_open=True)
         _check_range("stall_drag", self.stall_drag, 0.0, 20.0)
+        _check_range("cm_alpha_scale", self.cm_alpha_scale, 0.5, 2.0)
         _check_range("tail_lift_slope", self.tail_lift_slope, 0.0, 10.0)
         _check_range("tail_area_ratio", self.tail_area_ratio, 0.0, 2.0)
         _check_range("tail_arm_over_c", self.tail_arm_over_c, 0.0, 20.0)
@@ -110,7 +115,8 @@ class VehicleParams:
         _check_range("g", self.g, 0.0, inf, lo_open=True, hi_open=True)
         # The trim curve solves [C_La cl_de; C_ma cm_de]: the elevator's moment per unit
         # lift must differ from the wing's (elevator aft of the aerodynamic centre).
-        worst = max(self.cl_de * c_ma / c_la for c_la, c_ma in _TABLE_LA_MA)
+        worst = max(self.cl_de * c_ma * self.cm_alpha_scale / c_la
+                    for c_la, c_ma in _TABLE_LA_MA)
         if not self.cm_de < worst - 0.02:
             raise ValueError(
                 f"cm_de must be < cl_de*C_ma/C_La - 0.02 = {worst - 0.02:g} at every Table 1 "
