@@ -1,12 +1,14 @@
 """Equations of motion and RK4: reference integrator, trim equilibrium, bit-identity."""
 
 import math
+import os
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
 from wig_gym.physics import DEFAULT_DT_SECONDS, X113, X113_PROPELLER, get_model, trim
+from wig_gym.physics.dynamics import STEP_BACKEND
 
 MODEL = get_model(X113)
 
@@ -66,17 +68,23 @@ def test_rk4_matches_solve_ivp_over_60_seconds(h0):
     assert np.ptp(expected) * X113.mu > 0.02
 
 
-@pytest.mark.parametrize("params", [X113, X113_PROPELLER])
-def test_scalar_and_batched_steps_are_bit_identical(params):
-    model = get_model(params)
-    rng = np.random.default_rng(7)
-    n = 257
-    base = np.array(trim(0.6).state)
+def _random_inputs(params, n=257, seed=7):
+    rng = np.random.default_rng(seed)
+    base = np.array(trim(0.6, params).state)
     y = base + rng.normal(0, 1, (n, 6)) * [0.05, 0.05, 0.05, 0.2, 0.01, 1.0]
     y[:, 4] = np.abs(y[:, 4])
     y[::3, 2] = y[::3, 1] + rng.uniform(0.25, 0.45, len(y[::3]))  # through the stall ramp
+    y[::11, 4] = -0.002  # below the surface: aerodynamics frozen at h = 0
     u = np.column_stack([rng.uniform(0, 1, n), rng.normal(0, 0.1, n)])
     g = rng.normal(0, 0.03, (n, 3))
+    return y, u, g
+
+
+@pytest.mark.parametrize("params", [X113, X113_PROPELLER])
+def test_scalar_and_batched_steps_are_bit_identical(params):
+    model = get_model(params)
+    y, u, g = _random_inputs(params)
+    n = len(y)
     dt = 0.04
     batch = model.step_batch(y, u, dt, g, substeps=3)
     single = np.array([model.step_scalar(tuple(y[i]), tuple(u[i]), dt, tuple(g[i]), substeps=3)
@@ -85,6 +93,72 @@ def test_scalar_and_batched_steps_are_bit_identical(params):
     # Also against a batch of one (NumPy's tail loops).
     np.testing.assert_array_equal(model.step_batch(y[:1], u[:1], dt, g[:1], substeps=3),
                                   single[:1])
+
+
+@pytest.mark.parametrize("params", [X113, X113_PROPELLER])
+def test_every_step_implementation_gives_the_same_bits(params):
+    # The compiled step (if built), the fused pure-Python step, the NumPy batch and plain
+    # RK4 over the generic rhs: four writings of one arithmetic. Same seed, same episode,
+    # whichever of them a machine ends up using.
+    model = get_model(params)
+    y, u, g = _random_inputs(params, n=120, seed=11)
+    dt = 0.04
+    ref = np.array([model.step_scalar_reference(tuple(y[i]), tuple(u[i]), dt, tuple(g[i]),
+                                                substeps=2) for i in range(len(y))])
+    fused = np.array([model.step_scalar_python(tuple(y[i]), tuple(u[i]), dt, tuple(g[i]),
+                                               substeps=2) for i in range(len(y))])
+    rows = model.step_rows_numpy(np.ascontiguousarray(y.T), *np.ascontiguousarray(u.T),
+                                 *np.ascontiguousarray(g.T), dt, 2).T
+    np.testing.assert_array_equal(fused, ref)
+    np.testing.assert_array_equal(rows, ref)
+    if model_has_c := STEP_BACKEND == "c":
+        c_single = np.array([model.scalar_step(tuple(y[i]), tuple(u[i]), dt, tuple(g[i]), 2)
+                             for i in range(len(y))])
+        c_rows = model.step_rows(np.ascontiguousarray(y.T), *np.ascontiguousarray(u.T),
+                                 *np.ascontiguousarray(g.T), dt, 2).T
+        np.testing.assert_array_equal(c_single, ref)
+        np.testing.assert_array_equal(c_rows, ref)
+    assert model_has_c or STEP_BACKEND == "python"
+    # The inputs did exercise the stall branch and moved the states.
+    assert np.abs(ref - y).max() > 1e-3
+
+
+def test_compiled_step_is_built_where_a_compiler_is():
+    # CI and development machines have gcc; a silent fallback there would hide a broken
+    # build (the fallback is for users without a compiler).
+    import shutil
+
+    if shutil.which("cc") is None and shutil.which("gcc") is None:
+        pytest.skip("no C compiler on this machine")
+    if os.environ.get("WIG_GYM_PURE_PYTHON"):
+        pytest.skip("pure Python forced by WIG_GYM_PURE_PYTHON")
+    assert STEP_BACKEND == "c"
+
+
+def test_compiled_step_rejects_bad_arguments():
+    if STEP_BACKEND != "c":
+        pytest.skip("compiled step not built")
+    model = get_model(X113)
+    with pytest.raises(ValueError, match="state"):
+        model.scalar_step((1.0, 0.0), (0.5, 0.0), 0.1, (0.0, 0.0, 0.0))
+    with pytest.raises(TypeError):
+        model.scalar_step((1.0, 0.0, 0.0, 0.0, 0.03, 0.0), (0.5, "x"), 0.1, (0.0, 0.0, 0.0))
+    y = np.zeros((6, 4))
+    z = np.zeros(4)
+    with pytest.raises(TypeError, match="float64"):
+        _rk4_module().step_rows(model._c, y, z.astype(np.float32), z, z, z, z, 0.1, 1)
+    with pytest.raises(ValueError, match="N elements"):
+        _rk4_module().step_rows(model._c, y, z, z[:3], z, z, z, 0.1, 1)
+    # NaN propagates instead of indexing outside the table.
+    out = model.scalar_step((1.0, 0.0, 0.0, 0.0, math.nan, 0.0), (0.5, 0.0), 0.1,
+                            (0.0, 0.0, 0.0))
+    assert math.isnan(out[4])
+
+
+def _rk4_module():
+    from wig_gym.physics import _rk4
+
+    return _rk4
 
 
 def test_libm_and_numpy_agree_on_sin_and_cos():

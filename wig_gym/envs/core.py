@@ -238,7 +238,7 @@ class WIGEnv(RebuildOnUnpickle, gym.Env[np.ndarray, np.ndarray]):
     # -- construction helpers ------------------------------------------------------------
     def _build(self) -> None:
         """(Re)build the closures, which do not pickle."""
-        self._step_fn = get_model(self.params).step_scalar
+        self._step_fn = get_model(self.params).scalar_step
         self._eval = build_evaluator(self.physics, self.task, FLOAT)
         self._gust_fn = make_discrete_gust(FLOAT, self.params)
         self._inputs = make_gust_input(FLOAT, self.params)

@@ -14,7 +14,16 @@ reproduction needs:
 """
 
 from .aero import AeroTables, build_tables, table_derivatives
-from .dynamics import DEFAULT_DT_SECONDS, N_CONTROL, N_GUST, N_STATE, STATE_NAMES, Model, get_model
+from .dynamics import (
+    DEFAULT_DT_SECONDS,
+    N_CONTROL,
+    N_GUST,
+    N_STATE,
+    STATE_NAMES,
+    STEP_BACKEND,
+    Model,
+    get_model,
+)
 from .linear import (
     LINEAR_STATE_NAMES,
     MODE_NAMES,
@@ -41,6 +50,7 @@ __all__ = [
     "N_GUST",
     "N_STATE",
     "STATE_NAMES",
+    "STEP_BACKEND",
     "TABLE1",
     "X113",
     "X113_PROPELLER",
