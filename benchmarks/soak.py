@@ -8,13 +8,18 @@ with ``gust_level="severe"``, and driven by uniform random actions, plus every 5
 episode one with a random discrete gust and random reset options. Every step is checked:
 observation float32, finite and inside the observation space, reward a finite float in
 [-1, 1], flags booleans, info values finite. Any failure raises; the summary prints
-steps, episodes, how they ended and the largest observation component seen.
+steps, episodes, how they ended, the largest observation component seen and the
+process's resident memory at 20 points of the run (flat: it grows by less than
+``--max-growth-mib`` from the first point after warm-up, 5 % in, to the end).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import resource
+import sys
 import time
 import warnings
 from collections import Counter
@@ -40,9 +45,24 @@ def _random_options(rng: np.random.Generator) -> dict[str, Any]:
     }
 
 
+def rss_mib() -> float:
+    """Resident set size of this process in MiB (peak RSS where /proc is missing)."""
+    try:
+        with open("/proc/self/statm") as f:
+            pages = int(f.read().split()[1])
+        return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except (OSError, ValueError, IndexError):  # pragma: no cover - non-Linux
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        return peak / 2**20 if sys.platform == "darwin" else peak / 2**10
+
+
 def soak(steps: int = 1_000_000, seed: int = 0) -> dict[str, Any]:
-    """Run ``steps`` random-action steps split over the three envs; return a summary."""
+    """Run ``steps`` random-action steps split over the three envs; return a summary
+    (``rss_mib``: resident memory at 20 evenly spaced points, the first 5 % in)."""
     rng = np.random.default_rng(seed)
+    marks = {max(1, round(steps * (j + 1) / 20)) for j in range(20)}
+    rss: list[float] = []
+    done = 0
     ends: Counter[str] = Counter()
     episodes = 0
     max_abs_obs = 0.0
@@ -57,6 +77,9 @@ def soak(steps: int = 1_000_000, seed: int = 0) -> dict[str, Any]:
             obs, _ = env.reset(seed=seed + k)
             for i in range(per_env):
                 obs, reward, term, trunc, info = env.step(env.action_space.sample())
+                done += 1
+                if done in marks:
+                    rss.append(rss_mib())
                 if not (obs.dtype == np.float32 and np.isfinite(obs).all()
                         and space.contains(obs)):
                     raise AssertionError(f"{env_id} step {i}: bad observation {obs!r}")
@@ -80,13 +103,15 @@ def soak(steps: int = 1_000_000, seed: int = 0) -> dict[str, Any]:
             env.close()
     elapsed = time.perf_counter() - t0
     return {"steps": steps, "episodes": episodes, "ends": dict(ends),
-            "max_abs_obs": max_abs_obs, "seconds": elapsed}
+            "max_abs_obs": max_abs_obs, "seconds": elapsed, "rss_mib": rss}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=1_000_000)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--max-growth-mib", type=float, default=8.0,
+                        help="resident-memory growth after warm-up that counts as a leak")
     args = parser.parse_args()
     s = soak(args.steps, args.seed)
     print(f"{s['steps']} steps, {s['episodes']} episodes in {s['seconds']:.1f} s "
@@ -94,6 +119,14 @@ def main() -> None:
     print(f"largest |obs| component: {s['max_abs_obs']:.3f}")
     for key, n in sorted(s["ends"].items()):
         print(f"  {key:40s} {n}")
+    rss = s["rss_mib"]
+    growth = rss[-1] - rss[0]
+    print("resident memory (MiB) at 5 %, 10 %, ..., 100 %: "
+          + " ".join(f"{r:.1f}" for r in rss))
+    print(f"growth after warm-up: {growth:+.2f} MiB "
+          f"({'flat' if growth < args.max_growth_mib else 'GROWING'})")
+    if growth >= args.max_growth_mib:
+        raise SystemExit(f"resident memory grew by {growth:.1f} MiB")
 
 
 if __name__ == "__main__":

@@ -205,3 +205,7 @@ def test_short_soak():
     assert result["steps"] == 60_000
     assert result["episodes"] > 100
     assert result["max_abs_obs"] <= 20.0
+    # Flat memory: a leak of even ~200 bytes a step would show over 57 000 steps.
+    rss = result["rss_mib"]
+    assert len(rss) == 20
+    assert rss[-1] - rss[0] < 10.0

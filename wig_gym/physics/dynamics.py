@@ -20,15 +20,22 @@ the tail after its delay) and ``u_gust`` (headwind, ``/v_n``, added to airspeed)
 The physics functions take physical values and do not saturate anything: the
 environments map and saturate actions.
 
-Why hand-written: this is the hot path. The right-hand side is written once,
-as code generic over a tiny backend (Python floats with :mod:`math`, or NumPy
-arrays), using only ``+ - * /``, ``min``/``max``, ``sin``, ``cos`` and an index
-lookup, whose results do not depend on the backend (the arithmetic is IEEE
-correctly rounded; ``sin``/``cos`` agree between libm and NumPy here, and a test
-guards that). So the single env
-(pure floats, ~25x faster than NumPy on one state) and the vector env (NumPy
-over a batch) give bit-identical trajectories; ``tests/test_dynamics.py``
-checks that on this machine.
+Why hand-written: this is the hot path. The right-hand side is written once, as code
+generic over a tiny backend (Python floats with :mod:`math`, or NumPy arrays), using only
+``+ - * /``, ``min``/``max``, ``sin``, ``cos`` and an index lookup, whose results do not
+depend on the backend (the arithmetic is IEEE correctly rounded; ``sin``/``cos`` agree
+between libm and NumPy here, and a test guards that). Two faster writings of the same
+arithmetic, operation for operation, serve the envs:
+
+* the compiled step ``_rk4.c`` (built by ``setup.py`` where a C compiler exists; ~0.25 us
+  per step against ~5.7 us in Python, ``python benchmarks/rk4.py``), used by
+  :meth:`Model.step_scalar` (single env) and :meth:`Model.step_rows` (vector env);
+* where it is not built, :func:`_make_scalar_step` (the rhs inlined into one Python
+  function) and the NumPy batch.
+
+All of them give bit-identical trajectories (``tests/test_dynamics.py``), so the same
+seed gives the same episode single or vectorised, with or without the compiled step.
+:data:`STEP_BACKEND` says which is in use.
 """
 
 from __future__ import annotations
