@@ -9,7 +9,8 @@ Vector envs: env-steps/s of the native WIG vector env
 (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``, default arguments,
 next-step autoreset) beside ``CartPoleVectorEnv`` at N = 1, 64, 1024, 4096
 (``benchmark_vector_step``, which does not count the autoreset steps). Ratios > 1 mean
-the WIG env is faster.
+the WIG env is faster. The first line says which RK4 step runs (compiled or pure Python;
+``WIG_GYM_PURE_PYTHON=1`` forces the latter).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import gymnasium as gym
 from gymnasium.utils.performance import benchmark_step, benchmark_vector_step
 
 import wig_gym  # noqa: F401  (registers the envs)
+from wig_gym.physics import STEP_BACKEND
 
 ENV_IDS = ("WIGHeight-v0", "WIGFlare-v0", "WIGThrustAltitude-v0")
 SIZES = (1, 64, 1024, 4096)
@@ -37,6 +39,7 @@ def main() -> None:
            for env_id in ENV_IDS}
     pend.append(benchmark_step(gym.make("Pendulum-v1"), target_duration=d, seed=0))
     p = sum(pend) / len(pend)
+    print(f"step backend: {STEP_BACKEND} (WIG_GYM_PURE_PYTHON=1 forces the Python one)")
     print(f"Single envs through gymnasium.make (benchmark_step, {d:g} s each)")
     print(f"{'env':24s} {'steps/s':>10s} {'us/step':>9s} {'vs Pendulum-v1':>15s}")
     print(f"{'Pendulum-v1':24s} {p:10.0f} {1e6 / p:9.1f} {1.0:15.2f}")
