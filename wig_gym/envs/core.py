@@ -1,10 +1,11 @@
 """Single (non-vector) WIG environments: thin Gymnasium wrappers around the physics core.
 
 Each step is one RK4 step of :meth:`wig_gym.physics.Model.step_scalar` on Python floats
-(0.1 s, 10 Hz control), the gust input from :mod:`wig_gym.envs.gusts`, and the task's
-observation/reward/termination from :func:`wig_gym.envs.tasks.build_evaluator`, the same
-generic code the vector env (:mod:`wig_gym.envs.vector`) runs on arrays. See
-``docs/envs.md`` and the class docstrings for the full specification.
+(0.1 s, 10 Hz control; the compiled step where it was built, else pure Python, same bits),
+the gust input from :mod:`wig_gym.envs.gusts`, and the task's observation, reward and
+termination from :func:`wig_gym.envs.tasks.build_evaluator`, the same generic code the
+vector env (:mod:`wig_gym.envs.vector`) runs on arrays. See ``docs/envs.md`` and the class
+docstrings for the full specification.
 """
 
 from __future__ import annotations
