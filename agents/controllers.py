@@ -20,13 +20,38 @@ What each controller uses of the observation (decoded with the constants of
                    (``airspeed_error``) - the note's stabilisation of the P-branch
 ``pid``            height-hold PID on the elevator (height error, integral, vertical speed
                    as the derivative on measurement) commanding pitch, a pitch/pitch-rate
-                   inner loop, anti-windup, plus the autothrottle
+                   inner loop (gains scheduled with dynamic pressure), anti-windup, an
+                   alpha limiter (``flight_path``), the lift-hold gust feed-forward to the
+                   pitch command from ``airspeed_error`` (pitot) and the vane's gust angle
+                   ``alpha - (pitch - flight_path)``; throttle from a speed hold on an
+                   inertial-speed estimate (complementary filter: pitot ``airspeed_error``
+                   below, the nominal model's along-path acceleration from the observation
+                   and the applied ``throttle``/``elevator`` above). Flies the gust-
+                   penetration speed (below)
 ``pid_throttle``   throttle-only height PID (height error, integral, vertical speed) for
                    WIGThrustAltitude-v0, bumpless from the current throttle
-``lqr``            full-state gain-scheduled discrete LQR (``agents/lqr_design.py``): speed
-                   from ``airspeed_error``, flight path, pitch, pitch rate, height, plus the
-                   integral of the height error it keeps itself
+``lqr``            gain-scheduled discrete LQG (``agents/lqr_design.py``): a steady-state
+                   Kalman filter with the Dryden gust model of the design turbulence
+                   (moderate) estimates inertial speed and gust states from
+                   ``airspeed_error``, ``flight_path``, ``pitch``, ``pitch_rate``, ``height``,
+                   ``alpha`` and the applied ``throttle``/``elevator``; an LQR on the plant,
+                   gust and height-error-integral states flies it (gust feed-forward), with
+                   an alpha limiter. Flies the gust-penetration speed (below)
 =================  ==========================================================================
+
+What the feedback controllers know besides the observation: the nominal vehicle model
+(trims, the LQR's linearisation and the filters' predictions) and the statistics of the
+design turbulence (MIL-F-8785C moderate, :data:`agents.lqr_design.DESIGN_TURBULENCE`),
+the same whatever level they fly in. Episodes start trimmed at ``v_ref``: both take that
+as the speed prior.
+
+**Gust-penetration speed.** ``pid`` and ``lqr`` accelerate from ``v_ref`` (at the spare
+thrust of the reference trim, :class:`SpeedCommand`) to the speed
+:func:`agents.lqr_design.penetration_speed` chooses by a stated rule (Rice's formula on
+the LQG's linear closed loop in the design turbulence: at most 1e-3 expected surface
+contacts per episode at the lowest target height), 1.25 ``v_ref`` for X113: a headwind
+gust of given size is a smaller share of the airspeed there and the stall margin is
+larger. This costs the task's speed penalty (``HeightTask.W_SPEED``) in the reward.
 
 Gains of the PID loops are in ``agents/pid_gains.json``, written by
 ``python -m agents.tune_pid`` (seeded tuning episodes disjoint from every evaluation
@@ -44,7 +69,10 @@ from typing import Any
 import numpy as np
 
 from wig_gym.envs import constants as C
-from wig_gym.physics import X113, VehicleParams, trim
+from wig_gym.envs.gusts import turbulence_filter
+from wig_gym.physics import X113, VehicleParams, get_model, trim
+
+from .lqr_design import DESIGN_TURBULENCE
 
 GAINS_FILE = Path(__file__).resolve().parent / "pid_gains.json"
 
@@ -81,6 +109,17 @@ def load_gains(path: Path = GAINS_FILE) -> dict[str, dict[str, float]]:
     except json.JSONDecodeError as e:
         raise ValueError(f"PID gains file {path} is not valid JSON: {e}") from None
     return data["gains"]
+
+
+#: Margin (in stall-model ramp widths) of the alpha limiters below the stall angle.
+ALPHA_MARGIN_WIDTHS = 2.0
+
+
+def alpha_limit(params: VehicleParams) -> float:
+    """Alpha the limiters hold at most (rad): ``alpha_stall - 2 stall_width``, below the
+    stall model's ramp (which starts at ``alpha_stall - stall_width``) with one more width
+    for the overshoot."""
+    return params.alpha_stall - ALPHA_MARGIN_WIDTHS * params.stall_width
 
 
 class Controller:
@@ -190,8 +229,9 @@ class AirspeedHold:
                  ) -> tuple[np.ndarray, np.ndarray]:
         raw = thr_trim - self.kp * v_err - self.ki * integ
         sat = np.clip(raw, 0.0, 1.0)
-        # Integrate only while unsaturated or when integrating back out of saturation.
-        grow = (raw == sat) | (np.sign(v_err) != np.sign(raw - sat))
+        # Integrate only while unsaturated or when integrating back out of saturation
+        # (the integral moves raw by -ki v_err dt: back when v_err has raw - sat's sign).
+        grow = (raw == sat) | (np.sign(v_err) == np.sign(raw - sat))
         integ = np.where(grow, integ + v_err * self.dt, integ)
         return sat, integ
 
@@ -217,42 +257,145 @@ class Autothrottle(Controller):
         return thr, state[:, 1].copy()
 
 
+class SpeedCommand:
+    """The commanded (inertial) speed over ``v_ref``: from ``v_ref``, where episodes
+    start trimmed, to the gust-penetration speed
+    (:func:`agents.lqr_design.penetration_speed`), accelerating at :attr:`RAMP_FRACTION`
+    of the spare thrust-to-weight of the reference trim at h/c = 1 (all of it: the
+    quickest the engine allows, about 4.6 s to 1.25 v_ref; at half of it more episodes
+    met a strong tailwind gust while still slow)."""
+
+    RAMP_FRACTION = 1.0
+
+    def __init__(self, params: VehicleParams, dt_s: float, target: float | None = None
+                 ) -> None:
+        from .lqr_design import penetration_speed
+
+        self.target = penetration_speed(params, dt_s) if target is None else target
+        spare = params.thrust_max * (1.0 - trim_at(params, 1.0)[0])
+        self.step = self.RAMP_FRACTION * spare * (dt_s / params.t_n) / params.v_ref
+
+    def __call__(self, v_cmd: np.ndarray) -> np.ndarray:
+        return np.minimum(v_cmd + self.step, self.target)
+
+    def blend(self, v_cmd: np.ndarray) -> np.ndarray:
+        """Weight of the penetration-speed trim: 0 at ``v_ref``, 1 at the target."""
+        if self.target == 1.0:
+            return np.zeros_like(v_cmd)
+        return np.clip((v_cmd - 1.0) / (self.target - 1.0), 0.0, 1.0)
+
+
+@lru_cache(maxsize=16)
+def _speed_trim_table(params: VehicleParams, ratio: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(log h/c, (throttle, elevator, theta, v) rows)``: trims at ``ratio * v_ref`` on
+    a fine log-height grid (0.03-20 c, 600 points)."""
+    from .lqr_design import trim_at_speed as solve
+
+    heights = np.geomspace(0.03, 20.0, 600)
+    rows = []
+    for h in heights:
+        t = solve(float(h), params, ratio)
+        rows.append((t.throttle, t.elevator, t.theta, t.v))
+    return np.log(heights), np.array(rows)
+
+
+def trims_at_speed(params: VehicleParams, h_over_c: np.ndarray, ratio: float) -> np.ndarray:
+    """``(N, 4)`` rows ``(throttle, elevator, theta, v)`` of the trims at ``ratio * v_ref``
+    (as :func:`trim_at`), interpolated linearly in log height on a fine grid."""
+    lx, tab = _speed_trim_table(params, float(ratio))
+    lh = np.log(np.clip(np.asarray(h_over_c, dtype=float), 0.03, 20.0))
+    return np.column_stack([np.interp(lh, lx, tab[:, i]) for i in range(4)])
+
+
 class PID(Controller):
     """Height PID -> pitch command -> elevator (pitch and pitch-rate feedback), with
-    the airspeed-hold autothrottle. Trims follow the target height (scheduled); the
-    height command is shaped by :class:`RefShaper`."""
+    the airspeed-hold autothrottle, the lift-hold gust feed-forward and an alpha
+    limiter. Trims follow the shaped height command (:class:`RefShaper`) and the speed
+    command (:class:`SpeedCommand`)."""
 
     name = "pid"
-    state_dim = 3  # height-error integral (chord s), airspeed integral, shaped command
+    # height-error integral (chord s), speed integral, shaped command, speed command,
+    # inertial speed estimate (v_n)
+    state_dim = 5
 
     def __init__(self, params=X113, action_dim=2, dt_s=C.DT_S, gains=None):
         super().__init__(params, action_dim, dt_s)
         g = gains or load_gains()
         self.g = g["pid"]
-        self.at = AirspeedHold(g["autothrottle"], dt_s)
+        # Its own speed-loop gains (tuned with the PID), else the autothrottle's.
+        self.at = AirspeedHold({k: self.g.get(k, g["autothrottle"][k]) for k in ("kp_v", "ki_v")},
+                               dt_s)
         self.shape = RefShaper(g["shaping"]["tau_s"], g["shaping"]["max_rate_c"], dt_s)
+        self.speed = SpeedCommand(params, dt_s)
+        self._model = get_model(params)
+        # Complementary filter of the inertial speed: pitot airspeed below 1/T_c, the
+        # modelled along-path acceleration above; T_c = 5 u-gust correlation times L_u/V.
+        scales = turbulence_filter(params, DESIGN_TURBULENCE).scales
+        t_c = 5.0 * scales.length_u / (params.v_ref * params.v_n)
+        self._k_c = dt_s / t_c
 
     def init_state(self, d, rows, state):
         state[rows, :2] = 0.0
         state[rows, 2] = d["height"][rows]
+        state[rows, 3] = 1.0
+        state[rows, 4] = self.params.v_ref  # a priori: the trim the episodes start from
+
+    def _speed_estimate(self, d, v_hat: np.ndarray) -> np.ndarray:
+        """One step of the complementary filter (inertial speed, v_n)."""
+        p = self.params
+        va = (1.0 + d["airspeed_error"]) * p.v_ref
+        agw = d["alpha"] - d["pitch"] + d["flight_path"]
+        x = np.column_stack([v_hat, d["flight_path"], d["pitch"], d["pitch_rate"] * p.t_n,
+                             d["height"] / p.mu, np.zeros_like(v_hat)])
+        u = np.column_stack([d["throttle"], d["elevator"] * p.elevator_limit])
+        g = np.column_stack([agw, agw, va - v_hat])
+        acc = self._model.rhs_batch(x, u, g)[:, 0]
+        return v_hat + acc * self.dt_s / p.t_n + self._k_c * (va - v_hat)
+
+    def _trims(self, h_cmd: np.ndarray, v_cmd: np.ndarray) -> np.ndarray:
+        slow = trims_at_speed(self.params, h_cmd, 1.0)
+        r = self.speed.target
+        if r == 1.0:
+            return slow
+        fast = trims_at_speed(self.params, h_cmd, r)
+        w = self.speed.blend(v_cmd)[:, None]
+        return (1.0 - w) * slow + w * fast
 
     def control(self, d, state):
         g = self.g
         target = self._targets(d)
         state[:, 2], rate = self.shape(state[:, 2], target)
-        trims = np.array([trim_at(self.params, float(h)) for h in state[:, 2]])
+        state[:, 3] = self.speed(state[:, 3])
+        v_cmd = state[:, 3]
+        trims = self._trims(state[:, 2], v_cmd)
         thr_t, el_t, th_t = trims[:, 0], trims[:, 1], trims[:, 2]
         e = d["height"] - state[:, 2]
         integ = state[:, 0]
+        # Airspeed error about the commanded speed (pitot: gusts included).
+        v_err = (1.0 + d["airspeed_error"]) / v_cmd - 1.0
+        # Lift hold (gust alleviation): pitch down as the airspeed rises and against the
+        # vane's gust angle w/V = alpha_vane - (theta - gamma), the classical feed-forward
+        # holding C_L V_air^2 (model values about 2 C_L/C_La and 1; tuned).
+        alpha_gust = d["alpha"] - d["pitch"] + d["flight_path"]
         theta_cmd = (th_t - g["kp_h"] * e - g["ki_h"] * integ
-                     - g["kd_h"] * (d["vertical_speed"] - rate))
+                     - g["kd_h"] * (d["vertical_speed"] - rate)
+                     - g.get("kff_v", 0.0) * v_err - g.get("kff_w", 0.0) * alpha_gust)
         lim = g["theta_cmd_limit"]
-        theta_sat = np.clip(theta_cmd, th_t - lim, th_t + lim)
+        # Alpha limiter: no pitch command above the flight path plus the alpha limit.
+        hi = np.minimum(th_t + lim, d["flight_path"] + alpha_limit(self.params))
+        theta_sat = np.clip(theta_cmd, np.minimum(th_t - lim, hi), hi)
         grow = (theta_cmd == theta_sat) | (np.sign(e) == np.sign(theta_cmd - theta_sat))
         state[:, 0] = np.clip(np.where(grow, integ + e * self.dt_s, integ),
                               -g["int_limit"], g["int_limit"])
-        elev = el_t + g["kp_theta"] * (d["pitch"] - theta_sat) + g["kq"] * d["pitch_rate"]
-        thr, state[:, 1] = self.at(thr_t, d["airspeed_error"], state[:, 1])
+        # Inner-loop gains scheduled with dynamic pressure (pitch control power ~ V^2):
+        # the tuned gains hold at v_ref.
+        k_q = (self.params.v_ref / trims[:, 3]) ** 2
+        elev = el_t + k_q * (g["kp_theta"] * (d["pitch"] - theta_sat)
+                             + g["kq"] * d["pitch_rate"])
+        # The autothrottle holds the inertial speed (not the gusts) at the command.
+        state[:, 4] = self._speed_estimate(d, state[:, 4])
+        v_in_err = state[:, 4] / (self.params.v_ref * v_cmd) - 1.0
+        thr, state[:, 1] = self.at(thr_t, v_in_err, state[:, 1])
         return thr, elev
 
 
@@ -285,61 +428,141 @@ class ThrottlePID(Controller):
 
 
 class LQR(Controller):
-    """Gain-scheduled discrete LQR with integral action on the height error.
+    """Gain-scheduled discrete LQG: a steady-state Kalman filter with the design
+    turbulence's Dryden model estimates the plant and gust states, and an LQR on the
+    augmented state (integral action on the height error, gust feed-forward) flies the
+    craft (``agents/lqr_design.py``).
 
-    Trims are interpolated (in log height) at the shaped height command
+    The filter predicts with the nonlinear model (one RK4 step of the nominal
+    :class:`~wig_gym.physics.Model` with the applied controls from the observation and
+    the estimated gust input) and corrects with the Kalman gain scheduled at the measured
+    height; it starts from the trim speed ``v_ref`` (the prior mean), the observed
+    attitude and height, and the gust states' conditional mean given the first vane and
+    pitot readings. Trims are interpolated (in log height) at the shaped height command
     (:class:`RefShaper`, the equilibrium being regulated to), gains at the current
-    height, so the flare's descent uses the local linearisation.
+    height, so the flare's descent uses the local linearisation; trims and gains blend
+    between the designs at ``v_ref`` and at the penetration speed with the speed command
+    (:class:`SpeedCommand`). An alpha limiter (max-select on the elevator at
+    :func:`alpha_limit`) guards the stall; the height integral holds while it acts.
     """
 
     name = "lqr"
-    state_dim = 2  # integral of h/c error over tau, shaped command
+    state_dim = 15  # xi, h command, speed command, x_hat (5), s_hat (4), w history (3)
+
+    # slices of the state
+    _XI, _CMD, _V, _X, _S, _H = 0, 1, 2, slice(3, 8), slice(8, 12), 12
 
     def __init__(self, params=X113, action_dim=2, dt_s=C.DT_S, schedule=None, gains=None):
         super().__init__(params, action_dim, dt_s)
         if action_dim != 2:
             raise ValueError("the LQR baseline needs both controls (action_dim 2)")
-        self.schedule = schedule or _schedule_cached(params, dt_s)
+        from .lqr_design import schedule_cached
+
+        self.schedule = schedule or schedule_cached(params, dt_s)
         g = (gains or load_gains())["shaping"]
         self.shape = RefShaper(g["tau_s"], g["max_rate_c"], dt_s)
         self._int_limit = 2.0
+        self.speed = SpeedCommand(params, dt_s, target=self.schedule.ratios[1])
+        self._gm = gm = self.schedule.gust
+        self.state_dim = self._H + gm.n_delay + 1  # history w[k], ..., w[k - m - 1]
+        self._model = get_model(params)
+        self._cov = turbulence_filter(params, DESIGN_TURBULENCE).p
+        self._fresh = np.zeros(0, dtype=bool)
+
+    def _w_measured(self, d):
+        va = (1.0 + d["airspeed_error"]) * self.params.v_ref * self.params.v_n
+        return (d["alpha"] - d["pitch"] + d["flight_path"]) * va
+
+    def _y(self, d):
+        p = self.params
+        return np.column_stack([(1.0 + d["airspeed_error"]) * p.v_ref, d["flight_path"],
+                                d["pitch"], d["pitch_rate"] * p.t_n, d["height"],
+                                self._w_measured(d)])
 
     def init_state(self, d, rows, state):
-        state[rows, 0] = 0.0
-        state[rows, 1] = d["height"][rows]
+        p = self.params
+        state[rows, self._XI] = 0.0
+        state[rows, self._CMD] = d["height"][rows]
+        state[rows, self._V] = 1.0
+        state[rows, self._X] = np.column_stack([
+            np.full(len(rows), p.v_ref), d["flight_path"][rows], d["pitch"][rows],
+            d["pitch_rate"][rows] * p.t_n, d["height"][rows] / p.mu])
+        w = self._w_measured(d)[rows]
+        s = np.zeros((len(rows), 4))
+        s[:, :3] = np.outer(w, self._cov[:3, 2] / self._cov[2, 2])  # E[s0, s1 | s2 = w]
+        s[:, 3] = d["airspeed_error"][rows] * p.v_ref * p.v_n / self._gm.cu3  # v = v_ref
+        state[rows, self._S] = s
+        state[rows, self._H:] = w[:, None]
+
+    def _estimate(self, d, state, rows):
+        """Kalman predict (nonlinear model) and correct, in place, for ``rows``."""
+        p, gm, s = self.params, self._gm, self.schedule
+        st = state[rows]
+        xh, sh, hist = st[:, self._X], st[:, self._S], st[:, self._H:]
+        ug = gm.cu3 * sh[:, 3] / p.v_n
+        va = np.maximum(xh[:, 0] + ug, 1e-3) * p.v_n
+        wt = (1.0 - gm.lag_f) * hist[:, gm.lag_m] + gm.lag_f * hist[:, gm.lag_m + 1]
+        gust = np.column_stack([hist[:, 0] / va, wt / va, ug])
+        ctrl = np.column_stack([d["throttle"][rows], d["elevator"][rows] * p.elevator_limit])
+        y6 = np.column_stack([xh, np.zeros(len(rows))])
+        if len(rows) <= 8:  # the float path is much faster on a few rows (same arithmetic)
+            step = self._model.step_scalar
+            xp = np.array([step(y6[i].tolist(), ctrl[i].tolist(), s.dt_tau,
+                                gust[i].tolist())[:5] for i in range(len(rows))])
+        else:
+            xp = self._model.step_batch(y6, ctrl, s.dt_tau, gust)[:, :5]
+        sp = sh @ gm.phi.T
+        y = self._y(d)[rows]
+        pred = np.column_stack([xp[:, 0] + gm.cu3 * sp[:, 3] / p.v_n, xp[:, 1], xp[:, 2],
+                                xp[:, 3], p.mu * xp[:, 4], sp[:, 2]])
+        lg = s.batch("kalman", d["height"][rows], st[:, self._V])
+        corr = np.einsum("nij,nj->ni", lg, y - pred)
+        state[rows, self._X] = xp + corr[:, :5]
+        state[rows, self._S] = sp + corr[:, 5:]
+        hist = np.roll(hist, 1, axis=1)
+        hist[:, 0] = y[:, 5]
+        state[rows, self._H:] = hist
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        # The estimator has to know which rows start afresh this step (no prediction).
+        n = np.asarray(observation).reshape(-1, len(C.OBS_NAMES)).shape[0]
+        if state is None:
+            self._fresh = np.ones(n, dtype=bool)
+        else:
+            self._fresh = (np.zeros(n, dtype=bool) if episode_start is None
+                           else np.asarray(episode_start, dtype=bool).reshape(n))
+        return super().predict(observation, state, episode_start, deterministic)
 
     def control(self, d, state):
-        p = self.params
         s = self.schedule
-        state[:, 1], _ = self.shape(state[:, 1], self._targets(d))
-        cmd = state[:, 1]
-        n = len(cmd)
-        thr = np.empty(n)
-        elev = np.empty(n)
-        tn = p.t_n
-        x = np.column_stack([
-            (1.0 + d["airspeed_error"]) * p.v_ref,
-            d["flight_path"],
-            d["pitch"],
-            d["pitch_rate"] * tn,  # rad/s -> per tau
-            d["height"] / p.mu,
-        ])
-        for i in range(n):
-            k, _, _ = s.at(float(d["height"][i]))
-            _, x_t, u_t = s.at(float(cmd[i]))
-            dx = np.append(x[i] - x_t, state[i, 0])
-            thr[i], elev[i] = u_t - k @ dx
-        # Integral of the h/c error (per tau), clamped (anti-windup).
-        state[:, 0] = np.clip(state[:, 0] + (d["height"] - cmd) * self.dt_s / tn,
-                              -self._int_limit, self._int_limit)
-        return thr, elev
-
-
-@lru_cache(maxsize=16)
-def _schedule_cached(params: VehicleParams, dt_s: float):
-    from .lqr_design import design_schedule
-
-    return design_schedule(params, dt_seconds=dt_s)
+        rows = np.nonzero(~self._fresh)[0]
+        if len(rows):
+            self._estimate(d, state, rows)
+        state[:, self._CMD], _ = self.shape(state[:, self._CMD], self._targets(d))
+        state[:, self._V] = self.speed(state[:, self._V])
+        cmd, vr, h = state[:, self._CMD], state[:, self._V], d["height"]
+        u_t, x_t = s.sample(cmd, vr, "u_trim", "x_trim")
+        parts = [state[:, self._X] - x_t, state[:, self._XI], state[:, self._S],
+                 state[:, self._H + 1:]]
+        k = s.batch("gains", h, vr)
+        u = u_t - np.einsum("nij,nj->ni", k, np.column_stack(parts))
+        # Alpha limiter (max-select on the elevator): the nose-up command is capped by an
+        # alpha-hold loop at ALPHA_LIMIT, with the LQR's own pitch and pitch-rate gains
+        # acting on alpha - ALPHA_LIMIT in place of the pitch error.
+        xh = state[:, self._X]
+        alpha = xh[:, 2] - xh[:, 1]
+        a_lim = alpha_limit(self.params)
+        de_prot = u_t[:, 1] - k[:, 1, 2] * (alpha - a_lim) - k[:, 1, 3] * xh[:, 3]
+        limited = de_prot > u[:, 1]
+        u[:, 1] = np.where(limited, de_prot, u[:, 1])
+        # Integral of the h/c error (per tau), clamped, and held while the alpha limiter
+        # flies (anti-windup).
+        e = h - cmd
+        hold = limited & (e < 0.0)
+        xi = state[:, self._XI]
+        xi = np.where(hold, xi, xi + e * self.dt_s / self.params.t_n)
+        state[:, self._XI] = np.clip(xi, -self._int_limit, self._int_limit)
+        return u[:, 0], u[:, 1]
 
 
 CONTROLLERS: dict[str, type[Controller]] = {
