@@ -361,26 +361,17 @@ def _make_scalar_step(params: VehicleParams, tables: AeroTables):
                 # -- RK4 bookkeeping: ((k1 + 2 k2) + 2 k3) + k4, as the array path --
                 if stage == 0:
                     s0, s1, s2, s3, s4, s5 = dv, dgam, q, dq, dz, dx
-                    v, gam, th, q, z = (y0 + h2 * dv, y1 + h2 * dgam, y2 + h2 * q,
-                                        y3 + h2 * dq, y4 + h2 * dz)
-                elif stage == 1:
+                elif stage < 3:
                     s0 = s0 + 2.0 * dv
                     s1 = s1 + 2.0 * dgam
                     s2 = s2 + 2.0 * q
                     s3 = s3 + 2.0 * dq
                     s4 = s4 + 2.0 * dz
                     s5 = s5 + 2.0 * dx
-                    v, gam, th, q, z = (y0 + h2 * dv, y1 + h2 * dgam, y2 + h2 * q,
-                                        y3 + h2 * dq, y4 + h2 * dz)
-                elif stage == 2:
-                    s0 = s0 + 2.0 * dv
-                    s1 = s1 + 2.0 * dgam
-                    s2 = s2 + 2.0 * q
-                    s3 = s3 + 2.0 * dq
-                    s4 = s4 + 2.0 * dz
-                    s5 = s5 + 2.0 * dx
-                    v, gam, th, q, z = (y0 + dt * dv, y1 + dt * dgam, y2 + dt * q,
-                                        y3 + dt * dq, y4 + dt * dz)
+                if stage < 3:
+                    hs = dt if stage == 2 else h2
+                    v, gam, th, q, z = (y0 + hs * dv, y1 + hs * dgam, y2 + hs * q,
+                                        y3 + hs * dq, y4 + hs * dz)
                 else:
                     y0 = y0 + h6 * (s0 + dv)
                     y1 = y1 + h6 * (s1 + dgam)
