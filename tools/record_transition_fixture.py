@@ -1,0 +1,134 @@
+"""Record the transition fixture: per-step digests of every env id x gust level.
+
+The fixture pins the envs' observable behaviour bit for bit (observation, reward,
+terminated, truncated and the info entries present when it was recorded), for the single
+env and the native vector env (N = 4, next-step autoreset), 3 seeds x 700 steps of
+pre-drawn actions. ``tests/test_transition_fixture.py`` replays it in every step backend
+and prints the first differing step.
+
+It uses only the public Gymnasium API, so the same script records the fixture on any
+revision. Re-record (``python tools/record_transition_fixture.py``) only in a commit of
+its own that changes dynamics, tasks or defaults on purpose, and say why there.
+
+Recorded at 95cab3c (wig-gym 0.1.0), before "One transition, written once".
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import pathlib
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+
+import wig_gym
+
+IDS = ("WIGHeight-v0", "WIGFlare-v0", "WIGThrustAltitude-v0")
+LEVELS = ("none", "light", "moderate", "severe")
+SEEDS = (0, 1, 2)
+STEPS = 700
+N_VEC = 4
+OUT = pathlib.Path(__file__).resolve().parents[1] / "tests" / "fixtures" / "transition.npz"
+
+
+def digest(*parts: bytes) -> int:
+    h = hashlib.blake2b(digest_size=4)
+    for p in parts:
+        h.update(p)
+    return int.from_bytes(h.digest(), "little")
+
+
+def info_bytes(info: dict, keys: list[str], row: int | None = None) -> bytes:
+    out = []
+    for k in keys:
+        v = info[k] if row is None else np.asarray(info[k])[row]
+        out.append(np.asarray(v, dtype=np.float64).tobytes())
+    return b"".join(out)
+
+
+def actions(env_id: str, seed: int, shape: tuple[int, ...], base: np.ndarray) -> np.ndarray:
+    """Pre-drawn actions: seed 0 uniform in [-1.2, 1.2] (saturating, short episodes);
+    seeds 1 and 2 a small random walk around the first reset's applied action (long
+    episodes, truncation and the turbulence's later noise blocks)."""
+    rng = np.random.default_rng(10_000 + 100 * IDS.index(env_id) + seed)
+    if seed == 0:
+        return rng.uniform(-1.2, 1.2, (STEPS, *shape)).astype(np.float32)
+    walk = np.cumsum(rng.normal(0.0, 0.004, (STEPS, *shape)), axis=0)
+    return (base + walk).astype(np.float32)
+
+
+def record_single(env_id: str, level: str, seed: int, acts_for,
+                  keys: list[str] | None = None) -> tuple[np.ndarray, list]:
+    """Digest rows of one single-env run; ``keys`` the info entries to digest (default:
+    all those present at the first reset). Returns the rows and the keys present."""
+    env = gym.make(env_id, gust_level=level)
+    obs, info = env.reset(seed=seed)
+    present = sorted(info)
+    keys = present if keys is None else keys
+    adim = env.action_space.shape[0]
+    acts = acts_for(np.asarray(obs[8:8 + adim], dtype=np.float64))
+    rows = [(digest(obs.tobytes()), 0, digest(info_bytes(info, keys)))]
+    for t in range(STEPS):
+        obs, r, term, trunc, info = env.step(acts[t])
+        rows.append((digest(obs.tobytes()),
+                     digest(np.float64(r).tobytes(), bytes([bool(term), bool(trunc)])),
+                     digest(info_bytes(info, keys))))
+        if term or trunc:
+            obs, info = env.reset()
+            rows.append((digest(obs.tobytes()), 0, digest(info_bytes(info, keys))))
+    return np.array(rows, dtype=np.uint32), present
+
+
+def record_vector(env_id: str, level: str, seed: int, acts_for,
+                  keys: list[str] | None = None) -> tuple[np.ndarray, list]:
+    """:func:`record_single` for the native vector env (N = 4, next-step autoreset)."""
+    venv = gym.make_vec(env_id, num_envs=N_VEC, vectorization_mode="vector_entry_point",
+                        gust_level=level)
+    obs, info = venv.reset(seed=seed)
+    present = sorted(k for k in info if not k.startswith("_"))
+    keys = present if keys is None else keys
+    adim = venv.single_action_space.shape[0]
+    acts = acts_for(np.asarray(obs[:, 8:8 + adim], dtype=np.float64))
+    rows = [(digest(obs.tobytes()), 0, digest(info_bytes(info, keys)))]
+    for t in range(STEPS):
+        obs, r, term, trunc, info = venv.step(acts[t])
+        rows.append((digest(obs.tobytes()),
+                     digest(np.asarray(r, np.float64).tobytes(),
+                            np.asarray(term, bool).tobytes(), np.asarray(trunc, bool).tobytes()),
+                     digest(info_bytes(info, keys))))
+    return np.array(rows, dtype=np.uint32), present
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", type=pathlib.Path, default=OUT)
+    args = ap.parse_args()
+    arrays: dict[str, np.ndarray] = {}
+    keys: dict[str, list[str]] = {}
+    for env_id in IDS:
+        for level in LEVELS:
+            for seed in SEEDS:
+                name = f"{env_id}/{level}/{seed}"
+                arrays["single/" + name], keys["single/" + name] = record_single(
+                    env_id, level, seed,
+                    lambda base, e=env_id, s=seed: actions(e, s, base.shape, base))
+                arrays["vector/" + name], keys["vector/" + name] = record_vector(
+                    env_id, level, seed,
+                    lambda base, e=env_id, s=seed: actions(e, s, base.shape, base))
+    rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                         text=True, cwd=OUT.parent).stdout.strip()
+    meta = {"revision": rev, "version": wig_gym.__version__, "steps": STEPS,
+            "seeds": SEEDS, "levels": LEVELS, "ids": IDS, "n_vec": N_VEC, "keys": keys,
+            "step_backend": wig_gym.physics.STEP_BACKEND}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(args.out, meta=np.array(json.dumps(meta)), **arrays)
+    print(f"wrote {args.out} ({args.out.stat().st_size / 1024:.0f} KiB) at {rev}",
+          file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
