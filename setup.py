@@ -17,7 +17,7 @@ FLAGS = [] if sys.platform == "win32" else [
 
 setup(
     ext_modules=[
-        Extension("wig_gym.physics._rk4", ["wig_gym/physics/_rk4.c"],
+        Extension("wig_gym.physics._kernel", ["wig_gym/physics/_kernel.c"],
                   extra_compile_args=FLAGS, optional=True),
     ],
 )

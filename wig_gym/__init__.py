@@ -8,7 +8,7 @@ themselves are imported lazily, on first ``make``.
 
 from gymnasium.envs.registration import register, registry
 
-__version__ = "0.1.0"
+__version__ = "0.1.1"
 
 _ENVS = {
     "WIGHeight-v0": ("WIGHeightEnv", "WIGHeightVectorEnv"),
@@ -22,6 +22,6 @@ for _id, (_single, _vector) in _ENVS.items():
         # 600 = 60 s), so that single and vector envs share one time limit.
         register(
             id=_id,
-            entry_point=f"wig_gym.envs.core:{_single}",
+            entry_point=f"wig_gym.envs.single:{_single}",
             vector_entry_point=f"wig_gym.envs.vector:{_vector}",
         )

@@ -21,7 +21,7 @@ from .constants import (
     TERMINAL_REWARD,
     TRANSITION_BAND_C,
 )
-from .core import ENV_CLASSES, WIGEnv, WIGFlareEnv, WIGHeightEnv, WIGThrustAltitudeEnv
+from .single import ENV_CLASSES, WIGEnv, WIGFlareEnv, WIGHeightEnv, WIGThrustAltitudeEnv
 from .tasks import FlareTask, HeightTask, Task, ThrustAltitudeTask
 from .vector import (
     VECTOR_ENV_CLASSES,

@@ -12,6 +12,7 @@ flight envelope below bounds every observed quantity well inside it).
 from __future__ import annotations
 
 from wig_gym.physics import DEFAULT_DT_SECONDS
+from wig_gym.physics.turbulence import SPAN_OVER_C as _SPAN_OVER_C
 
 #: Names of the observation components, in order (all three envs share this layout).
 OBS_NAMES: tuple[str, ...] = (
@@ -75,9 +76,8 @@ PITCH_RATE_LIMIT_RAD_S = 1.5
 #: Smallest allowed angle of attack (rad, about -11.5 deg); the stall bounds it above.
 ALPHA_MIN_RAD = -0.2
 
-#: Wing span over chord, for the span averaging of the vertical turbulence: the X-113's
-#: span of 5.89 m over the 1.864 m chord.
-SPAN_OVER_C = 3.16
+#: Wing span over chord (defined in :mod:`wig_gym.physics.turbulence`).
+SPAN_OVER_C = _SPAN_OVER_C
 
 #: Reward of the step on which an episode terminates (contact, stall, envelope).
 TERMINAL_REWARD = -1.0

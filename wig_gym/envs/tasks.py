@@ -20,83 +20,42 @@ No ``exp``/``log``/``pow``/``tanh``, whose last bits differ between libm and Num
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from wig_gym.physics import VehicleParams, get_model
-from wig_gym.physics.aero import TABULATED
+from wig_gym.physics.aero import lookup
+from wig_gym.physics.backend import FLOAT, NUMPY, Backend
 from wig_gym.physics.disturbances import GUST_COMPONENTS, GUST_KINDS, LEVELS
+from wig_gym.physics.dynamics import clearance, thrust_factor
+from wig_gym.physics.gusts import GustEvent
+from wig_gym.physics.validate import check_choice, check_int, check_number, check_range_pair
 
 from . import constants as C
+from .state import Field
 
-# -- backends --------------------------------------------------------------------------------
+__all__ = ["ARRAY", "FLOAT", "OPTION_KEYS", "TASKS", "Backend", "EnvSetup", "Episode",
+           "FlareTask", "GustEvent", "HeightTask", "Task", "ThrustAltitudeTask",
+           "check_level", "check_number", "check_range_pair", "parse_gust"]
 
-
-def _where_float(cond: Any, a: Any, b: Any) -> Any:
-    return a if cond else b
-
-
-@dataclass(frozen=True)
-class Backend:
-    """The few non-arithmetic operations the generic task code may use."""
-
-    sin: Callable[[Any], Any]
-    cos: Callable[[Any], Any]
-    sqrt: Callable[[Any], Any]
-    minimum: Callable[[Any, Any], Any]
-    maximum: Callable[[Any, Any], Any]
-    abs: Callable[[Any], Any]
-    where: Callable[[Any, Any, Any], Any]
-    logical_not: Callable[[Any], Any]
-
-
-#: Python floats (single env).
-FLOAT = Backend(math.sin, math.cos, math.sqrt, min, max, abs, _where_float, lambda x: not x)
-#: NumPy arrays over envs (vector env).
-ARRAY = Backend(np.sin, np.cos, np.sqrt, np.minimum, np.maximum, np.abs, np.where, np.logical_not)
-
-
-# -- validation helpers ----------------------------------------------------------------------
-
-
-def check_number(name: str, value: object, lo: float, hi: float) -> float:
-    """``float(value)`` if it is a finite real number in ``[lo, hi]``, else ``ValueError``."""
-    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-    v = float(value) if ok else math.nan  # type: ignore[arg-type]
-    if not (math.isfinite(v) and lo <= v <= hi):
-        raise ValueError(f"{name} must be a finite number in [{lo:g}, {hi:g}], got {value!r}")
-    return v
-
-
-def check_range_pair(name: str, value: object, lo: float, hi: float) -> tuple[float, float]:
-    """A ``(low, high)`` pair with ``lo <= low <= high <= hi``, else ``ValueError``."""
-    try:
-        a, b = value  # type: ignore[misc]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a pair (low, high) within [{lo:g}, {hi:g}], "
-                         f"got {value!r}") from None
-    a = check_number(f"{name}[0]", a, lo, hi)
-    b = check_number(f"{name}[1]", b, lo, hi)
-    if a > b:
-        raise ValueError(f"{name} must be a pair (low, high) with low <= high within "
-                         f"[{lo:g}, {hi:g}], got {value!r}")
-    return a, b
+#: The NumPy backend (the name the tasks used before it moved to wig_gym.physics.backend).
+ARRAY = NUMPY
 
 
 def check_level(name: str, value: object) -> str:
-    if not isinstance(value, str) or value not in LEVELS:
-        raise ValueError(f"{name} must be one of {LEVELS}, got {value!r}")
-    return value
+    """A gust level of :data:`~wig_gym.physics.disturbances.LEVELS`, else ``ValueError``."""
+    return check_choice(name, value, LEVELS)
 
 
 # -- physical context ------------------------------------------------------------------------
 
 
-class Physics:
-    """Everything about the vehicle and the env geometry the tasks need (picklable).
+class EnvSetup:
+    """The vehicle, the env geometry and the episode length: what the tasks need to draw
+    and check episodes (picklable).
 
     Args:
         params: the vehicle.
@@ -111,11 +70,7 @@ class Physics:
                              f"{type(params).__name__}")
         self.params = params
         self.nose_c = check_number("nose_ahead_of_cg_over_c", nose_ahead_of_cg_over_c, 0.0, 10.0)
-        if (isinstance(episode_steps, bool) or not isinstance(episode_steps, (int, np.integer))
-                or not 1 <= episode_steps <= 1_000_000):
-            raise ValueError(f"episode_steps must be an integer in [1, 1000000], "
-                             f"got {episode_steps!r}")
-        self.episode_steps = int(episode_steps)
+        self.episode_steps = check_int("episode_steps", episode_steps, 1, 1_000_000)
         p = params
         self.mu = p.mu
         self.t_n = p.t_n
@@ -126,41 +81,20 @@ class Physics:
         self.dt_s = C.DT_S
         self.dt_tau = C.DT_S / p.t_n
         self.te_c = p.cg_to_trailing_edge_over_c
-        tables = get_model(p).tables
-        self._n = tables.n
-        self._kidx = [TABULATED.index(name) for name in ("alpha_t", "eta_t", "Dt")]
-        # Plain nested lists for scalar Python, an array for batches (both picklable).
-        self._rows = [[tables.coef[:, k, i].tolist() for k in self._kidx]
-                      for i in range(tables.n)]
-        self._coef = np.ascontiguousarray(tables.coef[:, self._kidx, :])
+        self.tables = get_model(p).tables
+        self.tab_n = float(self.tables.n)
 
-    def _curves_float(self, h: float) -> tuple[float, float, float]:
-        # Same spline and arithmetic as the physics step's lookup.
-        s = 1.0 / (1.0 + max(h, 0.0))
-        u = s * self._n
-        i = min(int(u), self._n - 1)
-        t = u - i
-        out = []
-        for c3, c2, c1, c0 in self._rows[i]:
-            out.append(((c3 * t + c2) * t + c1) * t + c0)
-        return out[0], out[1], out[2]
+    def _curves(self, B: Backend, h: Any) -> tuple[Any, Any, Any]:
+        """``(alpha_t, eta_t, D_t)`` at ``h`` (chords): the step's own spline lookup."""
+        vals = lookup(B, self.tables, self.tab_n, 1.0 / (1.0 + B.maximum(h, 0.0)))
+        return vals[1], vals[2], vals[5]
 
-    def _curves_array(self, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        s = 1.0 / (1.0 + np.maximum(h, 0.0))
-        u = s * self._n
-        i = np.minimum(u.astype(np.intp), self._n - 1)
-        t = u - i
-        c = self._coef[:, :, i]
-        val = ((c[0] * t + c[1]) * t + c[2]) * t + c[3]
-        return val[0], val[1], val[2]
-
-    def _trim_values(self, B: Backend, curves: Callable[[Any], Any], h: Any, gamma: Any
-                     ) -> tuple[Any, Any, Any, Any, Any]:
+    def _trim_values(self, B: Backend, h: Any, gamma: Any) -> tuple[Any, Any, Any, Any, Any]:
         """``(v, theta, throttle, elevator, alpha)`` on the trim curve, generic."""
         p = self.params
-        a_t, e_t, d_t = curves(h)
+        a_t, e_t, d_t = self._curves(B, h)
         v = B.sqrt(B.cos(gamma) / p.cl_design)
-        k = B.maximum(1.0 - p.thrust_speed_slope * (v - self.v_ref), 0.0) * p.thrust_max
+        k = thrust_factor(B, v, p.thrust_speed_slope, self.v_ref) * p.thrust_max
         ok = k > 0.0
         thr = B.where(ok, (d_t * v * v + B.sin(gamma)) / B.where(ok, k, 1.0), math.inf)
         return v, a_t + gamma, thr, e_t, a_t
@@ -172,7 +106,7 @@ class Physics:
         ``check=False`` skips the validity checks, for starts drawn from ranges that
         :meth:`Task.check_starts` validated.
         """
-        v, th, thr, e_t, a_t = self._trim_values(ARRAY, self._curves_array, h, gamma)
+        v, th, thr, e_t, a_t = self._trim_values(NUMPY, h, gamma)
         if not check:
             return v, th, thr, e_t
         p = self.params
@@ -200,7 +134,7 @@ class Physics:
                 flies outside the envelope.
         """
         p = self.params
-        v, _, thr, e_t, a_t = self._trim_values(FLOAT, self._curves_float, h, gamma)
+        v, _, thr, e_t, a_t = self._trim_values(FLOAT, h, gamma)
         problem = None
         if not 0.0 <= thr <= 1.0:
             problem = f"throttle {thr:.3f} outside [0, 1]"
@@ -229,29 +163,10 @@ class Physics:
 
     def clearance_c(self, h: float, theta: float) -> float:
         """Height of the lowest point (trailing edge or nose) in chords."""
-        st = math.sin(theta)
-        return min(h - self.te_c * st, h + self.nose_c * st)
+        return clearance(FLOAT, h, theta, self.te_c, self.nose_c)
 
 
 # -- episodes and options --------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class GustEvent:
-    """A discrete gust scheduled by ``reset(options={"gust": {...}})``.
-
-    ``kind`` ``"1-cosine"`` (CS-25.341 shape, peak at one ``half_width_m`` into it) or
-    ``"triangular"`` (the gust note's Eq. 1 frozen in space, peak at ``half_width_m``);
-    ``amplitude_mps`` positive up (vertical) or headwind (horizontal); the leading
-    edge lies ``start_s`` seconds ahead at the reference speed (or at ``start_x_m``
-    downrange of the start).
-    """
-
-    kind: str
-    amplitude_mps: float
-    half_width_m: float
-    start_x_m: float
-    component: str
 
 
 @dataclass(frozen=True)
@@ -310,7 +225,7 @@ def _check_options(options: Mapping[str, Any] | None) -> Mapping[str, Any]:
     return options
 
 
-def _check_state(ph: Physics, task: Task, value: object) -> tuple[float, ...]:
+def _check_state(ph: EnvSetup, task: Task, value: object) -> tuple[float, ...]:
     """``options["initial_state"]``: the model state inside the flight envelope."""
     name = "options['initial_state']"
     try:
@@ -341,7 +256,7 @@ def _check_state(ph: Physics, task: Task, value: object) -> tuple[float, ...]:
     return tuple(vals)
 
 
-def _check_control(ph: Physics, value: object) -> tuple[float, float]:
+def _check_control(ph: EnvSetup, value: object) -> tuple[float, float]:
     name = "options['initial_control']"
     try:
         thr, de = (float(x) for x in value)  # type: ignore[union-attr]
@@ -355,9 +270,6 @@ def _check_control(ph: Physics, value: object) -> tuple[float, float]:
 
 
 # -- tasks -----------------------------------------------------------------------------------
-
-_Fn = Callable[..., Any]
-
 
 class Task:
     """Base class: one task's settings and its pluggable pieces."""
@@ -375,10 +287,10 @@ class Task:
     #: Number of command segments.
     n_segments: int = 1
 
-    def configure(self, ph: Physics) -> None:
+    def configure(self, ph: EnvSetup) -> None:
         """Check the settings against the vehicle and episode length (ValueError)."""
 
-    def check_starts(self, ph: Physics) -> None:
+    def check_starts(self, ph: EnvSetup) -> None:
         """``ValueError`` unless the trims of a dense sample of the random starts exist
         and clear the surface (every corner of the uniforms' cube plus 4096 points).
 
@@ -390,8 +302,7 @@ class Task:
         h0, _, gamma = self.from_uniform(ARRAY, list(u.T))
         gamma = gamma * np.ones_like(h0)
         _, th, _, _ = ph.trim_batch(h0, gamma)
-        st = np.sin(th)
-        low = np.minimum(h0 - ph.te_c * st, h0 + ph.nose_c * st)
+        low = clearance(NUMPY, h0, th, ph.te_c, ph.nose_c)
         if not (low > 0.0).all():
             j = int(np.argmin(low))
             ph.check_start(float(h0[j]), float(gamma[j]))  # raises naming the cause
@@ -408,7 +319,7 @@ class Task:
         uniforms ``u`` (floats, or arrays over envs: generic code)."""
         raise NotImplementedError
 
-    def draw(self, rng: np.random.Generator, ph: Physics
+    def draw(self, rng: np.random.Generator, ph: EnvSetup
              ) -> tuple[float, tuple[float, ...], float]:
         """Random ``(initial height, command schedule, initial flight-path angle)``.
 
@@ -416,7 +327,7 @@ class Task:
         """
         return self.from_uniform(FLOAT, rng.random(self.n_uniform).tolist())
 
-    def sample(self, rng: np.random.Generator, ph: Physics, options: Mapping[str, Any] | None,
+    def sample(self, rng: np.random.Generator, ph: EnvSetup, options: Mapping[str, Any] | None,
                default_level: str) -> Episode:
         """Initial condition of an episode, with ``options`` overriding the random draws.
 
@@ -465,16 +376,29 @@ class Task:
         return Episode(state=state, control=control, targets_c=targets, gust_level=level,
                        gust=gust)
 
-    def make_reward(self, B: Backend, ph: Physics) -> _Fn:
-        """``reward(e_c, ev, vs_mps, da2) -> r`` for a non-terminal step (generic)."""
+    #: The task's named memory (per-env state fields, zero at reset).
+    memory_fields: tuple[Field, ...] = ()
+    #: The task's settings the step reads (per-env parameter fields).
+    param_fields: tuple[Field, ...] = ()
+
+    def param_values(self, ph: EnvSetup) -> dict[str, float]:
+        """The values of :attr:`param_fields` (after :meth:`configure`)."""
+        return {}
+
+    def reward(self, B: Backend, P: Any, e: Any, ev: Any, vs: Any, da2: Any) -> Any:
+        """The reward of a non-terminal step (generic): height error ``e`` (chords),
+        speed error ``ev`` (relative), vertical speed ``vs`` (m/s), action change
+        ``da2``; ``P`` the env's parameters."""
         raise NotImplementedError
 
-    def make_progress(self, B: Backend, ph: Physics) -> _Fn:
-        """``progress(e_c, vs_mps, t, term, trunc, m0, m1, m2) -> (m0, m1, m2, success)``."""
+    def progress(self, B: Backend, P: Any, M: Any, e: Any, vs: Any, t: Any, term: Any,
+                 trunc: Any) -> Any:
+        """Update the memory ``M`` (named fields) after a step at step index ``t`` and
+        return whether the episode succeeded (generic)."""
         raise NotImplementedError
 
-    def memory_info(self, m0: Any, m1: Any, m2: Any) -> dict[str, Any]:
-        """Task-specific info entries from the success memory (generic)."""
+    def memory_info(self, M: Any) -> dict[str, Any]:
+        """Task-specific info entries from the memory ``M`` (generic)."""
         return {}
 
 
@@ -500,7 +424,7 @@ class HeightTask(Task):
         self.band_c = check_number("band_c", band_c, 0.005, 1.0)
         self.hold_s = check_number("hold_s", hold_s, 0.0, 1e5)
 
-    def configure(self, ph: Physics) -> None:
+    def configure(self, ph: EnvSetup) -> None:
         # Capped at the episode: a shortened episode keeps a reachable success.
         self.hold_steps = min(round(self.hold_s / ph.dt_s), ph.episode_steps)
         lo, hi = self.target_range_c
@@ -520,34 +444,25 @@ class HeightTask(Task):
         h0 = B.maximum(target + (2.0 * u1 - 1.0) * self.initial_offset_c, 0.05)
         return h0, (target,), 0.0 * u0
 
-    def make_reward(self, B: Backend, ph: Physics) -> _Fn:
-        minimum = B.minimum
-        inv_h = 1.0 / self.HEIGHT_SCALE_C
-        inv_v = 1.0 / self.SPEED_SCALE
-        w_v, w_a = self.W_SPEED, self.W_ACTION
+    memory_fields = (Field("in_band_steps", "steps", "consecutive steps within the band"),)
+    param_fields = (Field("band_c", "chord", "success band"),
+                    Field("hold_steps", "steps", "steps in the band for success"))
 
-        def reward(e, ev, vs, da2):
-            x = e * inv_h
-            y = ev * inv_v
-            return 1.0 / (1.0 + x * x) - w_v * minimum(y * y, 1.0) - w_a * da2
+    def param_values(self, ph: EnvSetup) -> dict[str, float]:
+        return {"band_c": self.band_c, "hold_steps": float(self.hold_steps)}
 
-        return reward
+    def reward(self, B, P, e, ev, vs, da2):
+        x = e * (1.0 / self.HEIGHT_SCALE_C)
+        y = ev * (1.0 / self.SPEED_SCALE)
+        return 1.0 / (1.0 + x * x) - self.W_SPEED * B.minimum(y * y, 1.0) - self.W_ACTION * da2
 
-    def make_progress(self, B: Backend, ph: Physics) -> _Fn:
-        where, absf, not_ = B.where, B.abs, B.logical_not
-        band = self.band_c
-        hold = float(self.hold_steps)
+    def progress(self, B, P, M, e, vs, t, term, trunc):
+        n = B.where(B.abs(e) <= P.band_c, M.in_band_steps + 1.0, 0.0)
+        M.in_band_steps = n
+        return trunc & B.logical_not(term) & (n >= P.hold_steps)
 
-        def progress(e, vs, t, term, trunc, m0, m1, m2):
-            # m0 counts consecutive steps within the band.
-            m0 = where(absf(e) <= band, m0 + 1.0, 0.0)
-            success = trunc & not_(term) & (m0 >= hold)
-            return m0, m1, m2, success
-
-        return progress
-
-    def memory_info(self, m0, m1, m2):
-        return {"in_band_s": m0 * C.DT_S}
+    def memory_info(self, M):
+        return {"in_band_s": M.in_band_steps * C.DT_S}
 
 
 class FlareTask(Task):
@@ -582,7 +497,7 @@ class FlareTask(Task):
             raise ValueError("start_height_range_c must start above target_range_c + band_c, "
                              f"got {start_height_range_c!r} and {target_range_c!r}")
 
-    def configure(self, ph: Physics) -> None:
+    def configure(self, ph: EnvSetup) -> None:
         for h in self.start_height_range_c:
             for d in self.descent_deg_range:
                 ph.check_start(h, -math.radians(d))
@@ -605,41 +520,35 @@ class FlareTask(Task):
         gamma = -(a + (b - a) * u2) * (math.pi / 180.0)
         return h0, (target,), gamma
 
-    def make_reward(self, B: Backend, ph: Physics) -> _Fn:
-        minimum, maximum, absf, where = B.minimum, B.maximum, B.abs, B.where
-        inv_h = 1.0 / self.HEIGHT_SCALE_C
-        near = self.NEAR_C
-        s_ok = self.max_capture_sink_mps
-        inv_s = 1.0 / s_ok
-        w_s, w_a = self.W_SINK, self.W_ACTION
+    memory_fields = (Field("captured", "bool", "the height was captured (within the band)"),
+                     Field("capture_sink_mps", "m/s", "sink rate at capture"),
+                     Field("left_band", "bool", "left the band after capture"))
+    param_fields = (Field("band_c", "chord", "capture band"),
+                    Field("max_sink_mps", "m/s", "largest sink rate at capture"),
+                    Field("inv_max_sink", "s/m", "1 / max_sink_mps"))
 
-        def reward(e, ev, vs, da2):
-            excess = minimum(maximum(-vs - s_ok, 0.0) * inv_s, 1.0)
-            return (1.0 / (1.0 + absf(e) * inv_h) - w_s * where(e < near, excess, 0.0)
-                    - w_a * da2)
+    def param_values(self, ph: EnvSetup) -> dict[str, float]:
+        return {"band_c": self.band_c, "max_sink_mps": self.max_capture_sink_mps,
+                "inv_max_sink": 1.0 / self.max_capture_sink_mps}
 
-        return reward
+    def reward(self, B, P, e, ev, vs, da2):
+        excess = B.minimum(B.maximum(-vs - P.max_sink_mps, 0.0) * P.inv_max_sink, 1.0)
+        return (1.0 / (1.0 + B.abs(e) * (1.0 / self.HEIGHT_SCALE_C))
+                - self.W_SINK * B.where(e < self.NEAR_C, excess, 0.0) - self.W_ACTION * da2)
 
-    def make_progress(self, B: Backend, ph: Physics) -> _Fn:
-        where, absf, not_ = B.where, B.abs, B.logical_not
-        band = self.band_c
-        s_max = self.max_capture_sink_mps
+    def progress(self, B, P, M, e, vs, t, term, trunc):
+        in_band = B.abs(e) <= P.band_c
+        newly = (M.captured < 0.5) & in_band
+        sink = B.where(newly, -vs, M.capture_sink_mps)
+        captured = B.where(newly, 1.0, M.captured)
+        left = B.where((captured > 0.5) & B.logical_not(in_band), 1.0, M.left_band)
+        M.captured, M.capture_sink_mps, M.left_band = captured, sink, left
+        return (trunc & B.logical_not(term) & (captured > 0.5) & (sink <= P.max_sink_mps)
+                & (left < 0.5))
 
-        def progress(e, vs, t, term, trunc, m0, m1, m2):
-            # m0: captured (1.0) yet; m1: sink rate at capture (m/s); m2: left the band
-            # after capture (1.0).
-            in_band = absf(e) <= band
-            newly = (m0 < 0.5) & in_band
-            m1 = where(newly, -vs, m1)
-            m0 = where(newly, 1.0, m0)
-            m2 = where((m0 > 0.5) & not_(in_band), 1.0, m2)
-            success = trunc & not_(term) & (m0 > 0.5) & (m1 <= s_max) & (m2 < 0.5)
-            return m0, m1, m2, success
-
-        return progress
-
-    def memory_info(self, m0, m1, m2):
-        return {"captured": m0 > 0.5, "capture_sink_mps": m1, "left_band": m2 > 0.5}
+    def memory_info(self, M):
+        return {"captured": M.captured > 0.5, "capture_sink_mps": M.capture_sink_mps,
+                "left_band": M.left_band > 0.5}
 
 
 class ThrustAltitudeTask(Task):
@@ -668,7 +577,7 @@ class ThrustAltitudeTask(Task):
             raise ValueError(f"settle_window_s must be in [0, segment_s = {self.segment_s:g}], "
                              f"got {settle_window_s!r}")
 
-    def configure(self, ph: Physics) -> None:
+    def configure(self, ph: EnvSetup) -> None:
         self.segment_steps = max(round(self.segment_s / ph.dt_s), 1)
         self.n_segments = -(-ph.episode_steps // self.segment_steps)
         self.window_steps = round(self.settle_window_s / ph.dt_s)
@@ -697,103 +606,27 @@ class ThrustAltitudeTask(Task):
             targets.append(h)
         return h0, tuple(targets), 0.0 * u[0]
 
-    def make_reward(self, B: Backend, ph: Physics) -> _Fn:
-        inv_h = 1.0 / self.HEIGHT_SCALE_C
-        w_a = self.W_ACTION
+    memory_fields = (Field("missed_settle", "bool",
+                           "the height was outside the band in a settle window"),)
+    param_fields = (Field("band_c", "chord", "settle band"),
+                    Field("window_steps", "steps", "settle window at the end of each segment"))
 
-        def reward(e, ev, vs, da2):
-            x = e * inv_h
-            return 1.0 / (1.0 + x * x) - w_a * da2
+    def param_values(self, ph: EnvSetup) -> dict[str, float]:
+        return {"band_c": self.band_c, "window_steps": float(self.window_steps)}
 
-        return reward
+    def reward(self, B, P, e, ev, vs, da2):
+        x = e * (1.0 / self.HEIGHT_SCALE_C)
+        return 1.0 / (1.0 + x * x) - self.W_ACTION * da2
 
-    def make_progress(self, B: Backend, ph: Physics) -> _Fn:
-        where, absf, not_, minimum = B.where, B.abs, B.logical_not, B.minimum
-        band = self.band_c
-        seg = self.segment_steps
-        last = self.n_segments - 1
-        win = self.window_steps
+    def progress(self, B, P, M, e, vs, t, term, trunc):
+        end = (B.minimum(B.floordiv(t, P.seg_steps), P.last_seg) + 1.0) * P.seg_steps
+        bad = (t >= end - P.window_steps) & (B.abs(e) > P.band_c)
+        missed = B.where(bad, 1.0, M.missed_settle)
+        M.missed_settle = missed
+        return trunc & B.logical_not(term) & (missed < 0.5)
 
-        def progress(e, vs, t, term, trunc, m0, m1, m2):
-            # m0: 1.0 once the height was outside the band in a settle window.
-            end = (minimum(t // seg, last) + 1) * seg
-            bad = (t >= end - win) & (absf(e) > band)
-            m0 = where(bad, 1.0, m0)
-            success = trunc & not_(term) & (m0 < 0.5)
-            return m0, m1, m2, success
-
-        return progress
-
-    def memory_info(self, m0, m1, m2):
-        return {"missed_settle": m0 > 0.5}
+    def memory_info(self, M):
+        return {"missed_settle": M.missed_settle > 0.5}
 
 
 TASKS: dict[str, type[Task]] = {t.env_id: t for t in (HeightTask, FlareTask, ThrustAltitudeTask)}
-
-
-# -- the common per-step evaluation ----------------------------------------------------------
-
-
-def build_evaluator(ph: Physics, task: Task, B: Backend) -> _Fn:
-    """``evaluate(v, gam, th, q, z, thr, de, da2, h_ref, t, m0, m1, m2, agw, ug)``, generic.
-
-    ``agw`` and ``ug`` are the gust input at the new state (wing gust angle, headwind /
-    v_n): the observation's airspeed and angle of attack are air data, as a pitot tube and
-    an alpha vane measure them; everything else is the inertial motion.
-
-    Returns ``(obs, reward, terminated, truncated, contact, stalled, outside, success,
-    m0, m1, m2, clearance_c)`` with ``obs`` a tuple of the ten normalised components of
-    :data:`~wig_gym.envs.constants.OBS_NAMES`, not yet clipped to ``OBS_LIMIT`` (the
-    envs clip; clipping is exact, so doing it only when needed changes nothing). ``t``
-    is the step index of the new state (steps since reset).
-    """
-    sin, minimum, absf, where = B.sin, B.minimum, B.abs, B.where
-    p = ph.params
-    reward = task.make_reward(B, ph)
-    progress = task.make_progress(B, ph)
-    mu = ph.mu
-    v_ref = ph.v_ref
-    inv_tn = 1.0 / ph.t_n
-    vs_c = mu * inv_tn  # dz/dtau -> chords per second
-    chord = ph.chord
-    te, nose = ph.te_c, ph.nose_c
-    a_stall = p.alpha_stall
-    inv_lim = 1.0 / p.elevator_limit
-    h_max = task.h_max_c
-    v_lo = C.SPEED_RANGE_OVER_VREF[0] * v_ref
-    v_hi = C.SPEED_RANGE_OVER_VREF[1] * v_ref
-    g_lim, th_lim = C.FLIGHT_PATH_LIMIT_RAD, C.PITCH_LIMIT_RAD
-    q_lim, a_min = C.PITCH_RATE_LIMIT_RAD_S, C.ALPHA_MIN_RAD
-    n_steps = ph.episode_steps
-    term_r = C.TERMINAL_REWARD
-    o0, o1, o2, o3, o4, o5, o6, o7, o8, o9 = C.OBS_OFFSET
-    k0, k1, k2, k3, k4, k5, k6, k7, k8, k9 = (1.0 / s for s in C.OBS_SCALE)
-    # The normalisation below is written out for these constants (zero offsets and
-    # unit scales skipped: they would cost array passes in the vector env).
-    if (o0, o2, o3, o5, o7, o9, k1, k7, k9) != (0.0,) * 6 + (1.0,) * 3:  # pragma: no cover
-        raise RuntimeError("update build_evaluator's observation formulas to OBS_OFFSET "
-                           "and OBS_SCALE")
-
-    def evaluate(v, gam, th, q, z, thr, de, da2, h_ref, t, m0, m1, m2, agw, ug):
-        h = mu * z
-        e = h - h_ref
-        sth = sin(th)
-        low = minimum(h - te * sth, h + nose * sth)
-        alpha = th - gam
-        ev = (v - v_ref) / v_ref
-        q_s = q * inv_tn
-        vs = v * sin(gam) * vs_c
-        contact = low <= 0.0
-        stalled = alpha > a_stall
-        outside = ((h > h_max) | (v < v_lo) | (v > v_hi) | (absf(gam) > g_lim)
-                   | (absf(th) > th_lim) | (absf(q_s) > q_lim) | (alpha < a_min))
-        term = contact | stalled | outside
-        trunc = t >= n_steps
-        r = where(term, term_r, reward(e, ev, vs * chord, da2))
-        m0, m1, m2, success = progress(e, vs * chord, t, term, trunc, m0, m1, m2)
-        ev_air = (v + ug - v_ref) / v_ref
-        obs = (e * k0, h - o1, ev_air * k2, gam * k3, (th - o4) * k4, q_s * k5,
-               (alpha + agw - o6) * k6, vs, (thr - o8) * k8, de * inv_lim)
-        return obs, r, term, trunc, contact, stalled, outside, success, m0, m1, m2, low
-
-    return evaluate

@@ -39,7 +39,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cache, lru_cache
+from functools import cache, cached_property, lru_cache
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -115,15 +116,54 @@ class AeroTables:
     coef: np.ndarray
     n: int
 
+    @cached_property
+    def flat(self) -> np.ndarray:
+        """The one coefficient layout of the step: ``(n, 4 K)`` float64, C order; row
+        ``i`` holds, per function ``k`` of :data:`TABULATED` in turn, ``(c3, c2, c1,
+        c0)`` at ``4 k .. 4 k + 3``. The compiled kernel reads this array."""
+        out = np.ascontiguousarray(self.coef.transpose(2, 1, 0).reshape(self.n, 4 * len(
+            TABULATED)))
+        out.setflags(write=False)
+        return out
+
+    @cached_property
+    def rows(self) -> tuple[tuple[float, ...], ...]:
+        """:attr:`flat` as nested tuples of floats (the float backend's lookup)."""
+        return tuple(tuple(r) for r in self.flat.tolist())
+
+    @cached_property
+    def rows_t(self) -> np.ndarray:
+        """:attr:`flat` transposed, ``(4 K, n)`` C order: one gather along the last axis
+        serves a batch (the NumPy backend's lookup)."""
+        return np.ascontiguousarray(self.flat.T)
+
     def evaluate(self, h_over_c: np.ndarray | float) -> dict[str, np.ndarray]:
         """Evaluate the tabulated functions at heights (for analysis, not the hot path)."""
-        s = height_to_s(np.maximum(np.asarray(h_over_c, dtype=float), 0.0))
-        u = s * self.n
-        i = np.minimum(u.astype(np.intp), self.n - 1)
-        t = u - i
-        c = self.coef[:, :, i]
-        val = ((c[0] * t + c[1]) * t + c[2]) * t + c[3]
-        return {name: val[k] for k, name in enumerate(TABULATED)}
+        from .backend import NUMPY
+
+        h = np.maximum(np.asarray(h_over_c, dtype=float), 0.0)
+        s = height_to_s(h).reshape(-1)
+        vals = lookup(NUMPY, self, float(self.n), s)
+        return {name: vals[k].reshape(np.shape(h)) for k, name in enumerate(TABULATED)}
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"coef": self.coef, "n": self.n}  # the derived layouts are rebuilt
+
+
+def lookup(B: Any, table: Any, n: Any, s: Any) -> tuple[Any, ...]:
+    """The spline lookup: the :data:`TABULATED` functions at ``s = 1/(1 + h/c)``.
+
+    The one writing of it (generic over the :class:`~wig_gym.physics.backend.Backend`):
+    interval ``i = min(int(s n), n - 1)``, local coordinate ``t = s n - i`` and Horner's
+    rule on that interval's cubic, for each function in turn. ``table`` is the
+    :class:`AeroTables` (its name in a trace), ``n`` its number of intervals.
+    """
+    u = s * n
+    i = B.index(u, n - 1.0)
+    t = u - i
+    r = B.rows(table, i)
+    return tuple(((r[4 * k] * t + r[4 * k + 1]) * t + r[4 * k + 2]) * t + r[4 * k + 3]
+                 for k in range(len(TABULATED)))
 
 
 def _trim_curve_rhs(params: VehicleParams, rows: dict[str, _Row]):

@@ -1,0 +1,322 @@
+"""What the single and the vector env share: task, parameters, state and the kernel.
+
+An :class:`Engine` holds one env (``num_envs=None``, flat storage) or N envs. It builds
+the :class:`~wig_gym.envs.state.EnvParams` and :class:`~wig_gym.envs.state.EnvState`,
+installs episodes (:meth:`install` from a drawn :class:`~wig_gym.envs.tasks.Episode`,
+:meth:`install_batch` for the vector env's autoresets), refills the noise blocks from
+each env's own generator, steps through the generated kernel (compiled where it was
+built, else the generated Python for one env and the generic NumPy transition for a
+batch), and makes the info and the render view from the state. The adapters
+(:mod:`wig_gym.envs.single`, :mod:`wig_gym.envs.vector`) add only the Gymnasium API.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from wig_gym.physics import VehicleParams, get_model
+from wig_gym.physics import dynamics as _dyn
+from wig_gym.physics.backend import FLOAT, NUMPY
+from wig_gym.physics.dynamics import Checks
+from wig_gym.physics.gusts import GustEvent, GustParameters, gust_parameters, tail_lag
+from wig_gym.physics.turbulence import turbulence_coefficients
+
+from . import constants as C
+from . import transition
+from .state import STATE_FIELDS, EnvParams, EnvState, Layout, param_fields
+from .tasks import EnvSetup, Episode, Task, check_level
+
+try:
+    from wig_gym.physics import _kernel
+except ImportError:  # pragma: no cover - no C compiler at install
+    _kernel = None
+from wig_gym.physics import _kernel_py
+
+_DEG = 180.0 / math.pi
+_KERNEL_NAMES = {"WIGHeight-v0": "height", "WIGFlare-v0": "flare",
+                 "WIGThrustAltitude-v0": "thrust_altitude"}
+_NB = C.NOISE_BLOCK_STEPS
+
+
+@lru_cache(maxsize=256)
+def episode_values(params: VehicleParams, level: str, gust: GustEvent | None
+                   ) -> dict[str, float]:
+    """The per-episode parameters: the Dryden filter of ``level`` and the discrete gust."""
+    c = turbulence_coefficients(params, level, C.DT_S)
+    g = gust_parameters(gust, params)
+    out = dict(zip(c.names(), c.values(), strict=True))
+    out.update({k: getattr(g, k) for k in GustParameters.__dataclass_fields__})
+    out["turb_on"] = 0.0 if level == "none" else 1.0
+    return out
+
+
+class Engine:
+    """The shared core of a WIG env (one, or ``num_envs`` in a batch)."""
+
+    def __init__(self, task: Task, setup: EnvSetup, level: str,
+                 num_envs: int | None = None) -> None:
+        self.task, self.setup, self.level = task, setup, level
+        self.num_envs = num_envs
+        p = setup.params
+        self.params_obj = p
+        self.lag_m, self.lag_f = tail_lag(p, C.DT_S)
+        self.hist_len = self.lag_m + 2
+        self.state_layout = Layout(STATE_FIELDS + task.memory_fields)
+        self.param_layout = Layout(param_fields(task.param_fields))
+        self.compiled = _dyn.STEP_BACKEND == "c"
+        lists = not self.compiled and num_envs is None
+        self.params = EnvParams(self.param_layout, self._base_values(), num_envs, lists)
+        self.state = EnvState(self.state_layout, self.hist_len, task.n_segments, num_envs,
+                              lists)
+        shape = (len(C.OBS_NAMES),) if num_envs is None else (num_envs, len(C.OBS_NAMES))
+        self.obs = np.zeros(shape, dtype=np.float32)
+        self.actions = np.zeros((task.action_dim,) if num_envs is None
+                                else (num_envs, task.action_dim))
+        self.o_list = [0.0] * len(C.OBS_NAMES)
+        self.build()
+
+    def build(self) -> None:
+        """Bind the kernel and the tables (not pickled; rebuilt after unpickling)."""
+        name = _KERNEL_NAMES[self.task.env_id]
+        u = name.upper()
+        for what, layout in (("STATE", self.state_layout), ("PARAMS", self.param_layout)):
+            if getattr(_kernel_py, f"{u}_{what}") != layout.names:  # pragma: no cover
+                raise RuntimeError(f"the generated kernel's {what.lower()} fields differ from "
+                                   f"the env's: run `python tools/gen_kernel.py`")
+        self.checks = getattr(_kernel_py, f"{u}_CHECKS")
+        self.kernel_c = getattr(_kernel, f"step_{name}") if self.compiled else None
+        self.kernel_py = getattr(_kernel_py, f"step_{name}")
+        self.tables = get_model(self.params_obj).tables
+
+    def __getstate__(self) -> dict[str, Any]:
+        d = self.__dict__.copy()
+        for k in ("kernel_c", "kernel_py", "tables", "checks"):
+            d.pop(k, None)
+        return d
+
+    def __setstate__(self, d: dict[str, Any]) -> None:
+        self.__dict__.update(d)
+        self.build()
+
+    # -- parameters ----------------------------------------------------------------------
+    def _base_values(self) -> dict[str, float]:
+        ph, p, task = self.setup, self.params_obj, self.task
+        k = get_model(p).constants
+        vals: dict[str, float] = {n: getattr(k, n) for n in k.names()}
+        inv_tn = 1.0 / p.t_n
+        lo, hi = C.SPEED_RANGE_OVER_VREF
+        vals.update(
+            dt_tau=ph.dt_tau, v_n=p.v_n, inv_vn=1.0 / p.v_n, s_n=p.s_n, chord=p.chord,
+            inv_tn=inv_tn, deg_tn=_DEG / p.t_n, vs_c=p.mu * inv_tn,
+            elevator_limit=p.elevator_limit, inv_lim=1.0 / p.elevator_limit, te_c=ph.te_c,
+            nose_c=ph.nose_c, h_max=task.h_max_c, v_lo=lo * p.v_ref, v_hi=hi * p.v_ref,
+            episode_steps=float(ph.episode_steps), seg_steps=float(task.segment_steps),
+            last_seg=float(task.n_segments - 1),
+            tail_nd=p.tail_arm_over_c * p.chord / p.s_n, lag_m=float(self.lag_m),
+            lag_f=self.lag_f, lag_1f=1.0 - self.lag_f, hist_len=float(self.hist_len))
+        vals.update(episode_values(p, self.level, None))
+        vals.update(task.param_values(ph))
+        return vals
+
+    # -- episodes ------------------------------------------------------------------------
+    def install(self, ep: Episode, rng: np.random.Generator, col: int | None = None) -> None:
+        """Start the episode ``ep`` (drawn by :meth:`Task.sample` from ``rng``) in the one
+        env (``col=None``) or in env ``col`` of the batch; draws its first noise block."""
+        st = self.state
+        self.params.set(episode_values(self.params_obj, ep.gust_level, ep.gust), col)
+        noise = st.noise if col is None else st.noise[col]
+        if ep.gust_level != "none":
+            if isinstance(noise, list):
+                noise[:] = rng.standard_normal(_NB * 4).tolist()
+            else:
+                rng.standard_normal(out=noise)
+        else:
+            noise[:] = [0.0] * len(noise) if isinstance(noise, list) else 0.0
+        if col is None:
+            st.targets[:] = list(ep.targets_c)
+        else:
+            st.targets[col] = ep.targets_c
+        o = transition.initial(FLOAT, self.params.view(col), st.view(col), st.buffers(col),
+                               self.task, self.hist_len, ep.state, *ep.control)
+        a = np.array(o, dtype=np.float32)
+        np.clip(a, -C.OBS_LIMIT, C.OBS_LIMIT, out=a)
+        if col is None:
+            self.obs[:] = a
+        else:
+            self.obs[col] = a
+
+    def install_batch(self, ids: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
+        """Start new episodes without options in envs ``ids`` (the vector env's resets):
+        only the random draws loop over envs, each on its own generator in the single
+        env's order; the rest is the generic arithmetic on arrays."""
+        task, ph, st = self.task, self.setup, self.state
+        turb = self.level != "none"
+        nu = task.n_uniform
+        rows = []
+        for i in ids.tolist():
+            rng = rngs[i]
+            rows.append(rng.random(nu))
+            if turb:
+                rng.standard_normal(out=st.noise[i])
+        if not turb:
+            st.noise[ids] = 0.0
+        u = np.array(rows)
+        h0, targets, gamma = task.from_uniform(NUMPY, list(u.T))
+        # Starts from the task's ranges were validated at construction (check_starts).
+        v, th, thr, de = ph.trim_batch(h0, gamma, check=False)
+        zero = np.zeros(len(ids))
+        st.targets[ids] = np.stack(targets, axis=1)
+        self.params.set(episode_values(self.params_obj, self.level, None), ids)
+        o = transition.initial(NUMPY, self.params.view(ids), st.view(ids), st.buffers(ids),
+                               task, self.hist_len, (v, gamma * np.ones_like(v), th, zero,
+                                                     h0 / ph.mu, zero), thr, de)
+        a = np.array(o, dtype=np.float32)
+        np.clip(a, -C.OBS_LIMIT, C.OBS_LIMIT, out=a)
+        self.obs[ids] = a.T
+
+    def refill(self, rngs: Sequence[np.random.Generator] | np.random.Generator,
+               ids: np.ndarray | None = None) -> None:
+        """New noise blocks for the envs whose block is used up (only those with
+        turbulence draw; the others restart their block of zeros)."""
+        st = self.state
+        k = self.state_layout.index["noise_row"]
+        if self.num_envs is None:
+            if st.s[k] == _NB:
+                if self.params.view().turb_on > 0.5:
+                    assert isinstance(rngs, np.random.Generator)
+                    if isinstance(st.noise, list):
+                        st.noise[:] = rngs.standard_normal(_NB * 4).tolist()
+                    else:
+                        rngs.standard_normal(out=st.noise)
+                st.s[k] = 0.0
+            return
+        row = st.s[k]
+        full = row == _NB
+        if ids is not None:
+            sel = np.zeros_like(full)
+            sel[ids] = True
+            full &= sel
+        if full.any():
+            on = self.params.p[self.param_layout.index["turb_on"]] > 0.5
+            for i in np.flatnonzero(full & on).tolist():
+                rngs[i].standard_normal(out=st.noise[i])  # type: ignore[index]
+            row[full] = 0.0
+
+    # -- stepping ------------------------------------------------------------------------
+    def step(self, ids: np.ndarray | None = None) -> None:
+        """One transition of every env (or of envs ``ids``) under :attr:`actions`; the
+        observations land in :attr:`obs`, everything else in the state."""
+        st, P = self.state, self.params
+        if self.compiled:
+            code, env = self.kernel_c(P.p, st.s, st.noise, st.hist, st.targets,
+                                      self.tables.flat, self.actions, self.obs, ids)
+            if code:
+                self._fail(code, env)
+            return
+        if self.num_envs is None:
+            a = self.actions
+            code = _kernel_py.run(self.kernel_py, P.p, st.s, st.noise, st.hist, st.targets,
+                                  self.tables.rows, self.o_list, float(a[0]),
+                                  float(a[1]) if len(a) > 1 else 0.0)
+            if code:
+                self._fail(code, 0)
+            self.obs[:] = self.o_list
+            return
+        sel = slice(None) if ids is None else ids
+        n = self.num_envs if ids is None else len(ids)
+        checks = Checks(n)
+        a = self.actions[sel]
+        with np.errstate(all="ignore"):
+            o = transition.step(NUMPY, P.view(ids), st.view(ids), st.buffers(ids), self.task,
+                                self.tables, a[:, 0],
+                                a[:, 1] if self.task.action_dim == 2 else 0.0, checks)
+        bad = checks.first()
+        if bad is not None:  # pragma: no cover - states are validated at reset
+            raise ValueError(f"env {bad[0] if ids is None else int(ids[bad[0]])}: {bad[1]}")
+        out = np.array(o, dtype=np.float32)
+        np.clip(out, -C.OBS_LIMIT, C.OBS_LIMIT, out=out)
+        self.obs[sel] = out.T
+
+    def _fail(self, code: int, env: int) -> None:
+        if code == _kernel_py.OOB:
+            msg = "a buffer index of the state is outside its buffer (corrupt state)"
+        elif code < 0 or code > len(self.checks):
+            msg = self.checks[-1]
+        else:
+            msg = self.checks[code - 1]
+        raise ValueError(f"env {env}: {msg}")
+
+    # -- reading the state ---------------------------------------------------------------
+    def info(self) -> dict[str, Any]:
+        """The info entries (floats for one env, arrays for a batch)."""
+        st = self.state
+        if self.num_envs is None:
+            s = st.s if isinstance(st.s, list) else st.s.tolist()
+            p = self.params.p if isinstance(self.params.p, list) else self.params.p.tolist()
+            from .state import FieldView
+
+            out = transition.info(FLOAT, FieldView(p, self.param_layout),
+                                  FieldView(s, self.state_layout), self.task)
+            return {k: (bool(v) if isinstance(v, (bool, np.bool_)) else float(v))
+                    for k, v in out.items()}
+        out = transition.info(NUMPY, self.params.view(), st.view(), self.task)
+        # Copies of the state's rows (views), which the next step overwrites.
+        return {k: (v.copy() if isinstance(v, np.ndarray) and v.base is not None else v)
+                for k, v in out.items()}
+
+    def field(self, name: str, col: int | None = None) -> Any:
+        """One state field (a float, or the batch's row, or env ``col``'s value)."""
+        k = self.state_layout.index[name]
+        return self.state.s[k] if col is None else self.state.s[k, col]
+
+    def render_view(self, col: int | None, history: Sequence[tuple[float, float]]
+                    ) -> dict[str, Any]:
+        """The physical quantities a renderer draws (m, deg, s), as the view contract of
+        :mod:`wig_gym.envs.rendering` asks."""
+        d = self.state.as_dict(col)
+        ph = self.setup
+        chord = ph.chord
+        from .state import FieldView
+
+        s = FieldView([d[n] for n in self.state_layout.names], self.state_layout)
+        return {
+            "t_s": d["t"] / transition.STEPS_PER_S,
+            "height_m": d["z"] * ph.mu * chord,
+            "target_height_m": d["h_ref"] * chord,
+            "pitch_deg": d["theta"] * _DEG,
+            "alpha_deg": (d["theta"] - d["gamma"]) * _DEG,
+            "flight_path_deg": d["gamma"] * _DEG,
+            "speed_mps": d["v"] * ph.v_n,
+            "chord_m": chord,
+            "trailing_edge_behind_cg_m": ph.te_c * chord,
+            "nose_ahead_of_cg_m": ph.nose_c * chord,
+            "transition_band_m": (C.TRANSITION_BAND_C[0] * chord,
+                                  C.TRANSITION_BAND_C[1] * chord),
+            "gust_w_mps": d["gust_w_mps"],
+            "gust_u_mps": d["gust_u_mps"],
+            "history_t_s": [p[0] for p in history],
+            "history_h_m": [p[1] for p in history],
+            "throttle": d["throttle"],
+            "elevator_deg": d["elevator"] * _DEG,
+            "title": self.task.env_id,
+            "terminated_reason": transition.terminated_reason(s),
+        }
+
+
+def make_engine(task_class: type[Task], task_kwargs: dict[str, Any], params: VehicleParams,
+                gust_level: str | None, episode_steps: int, nose_ahead_of_cg_over_c: float,
+                num_envs: int | None) -> Engine:
+    """Validate the constructor arguments (``ValueError`` naming the argument) and build
+    the :class:`Engine`."""
+    task = task_class(**task_kwargs)
+    setup = EnvSetup(params, nose_ahead_of_cg_over_c, episode_steps)
+    task.configure(setup)
+    task.check_starts(setup)
+    level = check_level("gust_level", task.default_gust_level if gust_level is None
+                        else gust_level)
+    return Engine(task, setup, level, num_envs)

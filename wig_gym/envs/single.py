@@ -1,0 +1,468 @@
+"""Single (non-vector) WIG environments: a thin Gymnasium adapter over the transition.
+
+Each step is one call of the generated kernel (``wig_gym/physics/_kernel.c`` where it was
+built, else the same program as straight-line Python) on this env's
+:class:`~wig_gym.envs.state.EnvState`: the one transition of
+:mod:`wig_gym.envs.transition`, which the vector env (:mod:`wig_gym.envs.vector`) runs on
+N envs. See ``docs/envs.md`` and the class docstrings for the full specification.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections import deque
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from wig_gym.physics import X113, VehicleParams
+
+from . import constants as C
+from .engine import Engine, make_engine
+from .tasks import FlareTask, HeightTask, Task, ThrustAltitudeTask
+
+
+_BIG = 1.7976931348623157e308  # the largest float: -_BIG < x < _BIG is "finite"
+
+
+def observation_space() -> spaces.Box:
+    """The observation space shared by all WIG envs (float32, ``OBS_LIMIT`` bounds)."""
+    n = len(C.OBS_NAMES)
+    return spaces.Box(-C.OBS_LIMIT, C.OBS_LIMIT, shape=(n,), dtype=np.float32)
+
+
+def action_space(task: Task) -> spaces.Box:
+    """``Box(-1, 1, (2,))`` (throttle, elevator) or ``(1,)`` (throttle), float32."""
+    return spaces.Box(-1.0, 1.0, shape=(task.action_dim,), dtype=np.float32)
+
+
+def invalid_action(action: Any, dim: int) -> ValueError:
+    """The ``ValueError`` for an action that is not ``dim`` finite real numbers."""
+    return ValueError(f"action must be {dim} finite real numbers (float32 in [-1, 1]; values "
+                      f"outside saturate), got {action!r}")
+
+
+def parse_action(action: Any, dim: int) -> np.ndarray:
+    """Any array-like of ``dim`` finite real numbers -> float64 ``(dim,)``, or
+    ``ValueError`` (complex, non-numeric, wrong size, NaN, inf)."""
+    try:
+        a = np.asarray(action)
+        if a.dtype.kind not in "biuf":
+            raise TypeError
+        a = a.astype(np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise invalid_action(action, dim) from None
+    if a.shape != (dim,) or not np.isfinite(a).all():
+        raise invalid_action(action, dim)
+    return a
+
+
+class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
+    """Base class of the three WIG tasks; see the subclasses for their documentation.
+
+    Common to all three:
+
+    ## Observation Space
+
+    ``Box(-20, 20, (10,), float32)``: ``obs[i] = (value[i] - OBS_OFFSET[i]) / OBS_SCALE[i]``
+    with the constants of :mod:`wig_gym.envs.constants` (re-exported by
+    :mod:`wig_gym.envs`), clipped to ``+-OBS_LIMIT`` (only ever active on a terminal step).
+
+    | Num | Name           | Value (unit)                                       | Offset | Scale |
+    |-----|----------------|----------------------------------------------------|--------|-------|
+    | 0   | height_error   | ``(h - h_target)/c`` (chords)                      | 0      | 0.5   |
+    | 1   | height         | ``h/c`` of the c.g. (chords)                       | 1      | 1     |
+    | 2   | airspeed_error | ``(V_air - V_ref)/V_ref`` (pitot), ``V_ref``: trim | 0      | 0.1   |
+    | 3   | flight_path    | ``gamma`` (rad, + climbing)                        | 0      | 0.1   |
+    | 4   | pitch          | ``theta`` (rad, + nose up)                         | 0.05   | 0.1   |
+    | 5   | pitch_rate     | ``d theta/dt`` (rad/s)                             | 0      | 0.5   |
+    | 6   | alpha          | ``theta - gamma + w_g/V_air`` (rad, alpha vane)    | 0.08   | 0.1   |
+    | 7   | vertical_speed | ``dh/dt / c`` (chords/s, + climbing)               | 0      | 1     |
+    | 8   | throttle       | throttle applied over the last step, [0, 1]        | 0.5    | 0.5   |
+    | 9   | elevator       | elevator / ``elevator_limit`` over the last step   | 0      | 1     |
+
+    Airspeed and angle of attack are air data, as a pitot tube and an alpha vane at the
+    wing measure them (they include the local gust); flight path, pitch, pitch rate,
+    height and vertical speed are the inertial motion (INS/GPS, radar altimeter). The
+    turbulence filter states and gust schedule (hidden state) are not observed. ``h`` is
+    the height of the c.g. (mean quarter chord) above the surface.
+
+    ## Action Space
+
+    ``Box(-1, 1, (n,), float32)``: ``a[0]`` throttle, mapped to ``(a[0] + 1)/2`` in
+    [0, 1] (fraction of ``params.thrust_max``); ``a[1]`` (two-control tasks) elevator,
+    mapped to ``a[1] * params.elevator_limit`` (rad, + trailing edge down). Values
+    outside [-1, 1] saturate; NaN or inf raise ``ValueError``.
+
+    ## Episode End
+
+    *Terminated* (reward ``TERMINAL_REWARD = -1`` on that step) on
+
+    * surface contact: the lowest point of the craft at or below the surface. The
+      craft is a line through the c.g. at pitch ``theta`` from the trailing edge /
+      hull step ``params.cg_to_trailing_edge_over_c`` chords behind the c.g. to the bow
+      ``nose_ahead_of_cg_over_c`` chords ahead: clearance
+      ``min(h - l_te sin(theta), h + l_nose sin(theta))``;
+    * stall: ``theta - gamma > params.alpha_stall`` (the craft's angle of attack;
+      momentary gust-induced excursions act in the aerodynamics but do not end the
+      episode);
+    * leaving the flight envelope: ``h/c`` above the task's limit, speed outside
+      ``SPEED_RANGE_OVER_VREF`` x ``V_ref``, ``|gamma| > 0.35`` rad, ``|theta| > 0.5``
+      rad, ``|pitch rate| > 1.5`` rad/s or ``alpha < -0.2`` rad.
+
+    *Truncated* only by the time limit, ``episode_steps`` (default 600 = 60 s); both
+    flags can be true on the same step.
+
+    ## Info
+
+    Physical units: ``t_s``, ``height_m``, ``target_height_m``, ``height_error_m``,
+    ``clearance_m``, ``downrange_m``, ``speed_mps``, ``flight_path_deg``, ``pitch_deg``,
+    ``alpha_deg``, ``pitch_rate_dps``, ``vertical_speed_mps``, ``throttle``, ``elevator_deg``,
+    ``gust_w_mps`` (vertical gust at the wing, + up) and ``gust_u_mps`` (headwind) now;
+    flags ``surface_contact``, ``stalled``, ``envelope_exceeded``, ``success`` (true only
+    on the last step of a successful episode) and task-specific entries.
+
+    ## Arguments
+
+    * ``params`` - :class:`~wig_gym.physics.VehicleParams` (default ``X113``).
+    * ``gust_level`` - ``"none"``, ``"light"``, ``"moderate"`` or ``"severe"`` Dryden
+      turbulence (MIL-F-8785C, W20 = 0/15/30/45 kt; default per task).
+    * ``episode_steps`` - time limit in steps of 0.1 s, in [1, 10^6] (default 600).
+    * ``nose_ahead_of_cg_over_c`` - bow distance ahead of the c.g., chords, in [0, 10]
+      (default 1.5).
+    * ``render_mode`` - ``None``, ``"rgb_array"`` or ``"human"``.
+    * task-specific difficulty settings (see each task).
+
+    Invalid arguments raise ``ValueError`` naming the argument and its allowed range.
+
+    ## Version History
+
+    * v0 (wig-gym 0.1.0): first release. Unchanged in 0.1.1, which rewrote the step as
+      one generated transition (explicit state, compiled kernel): episodes are
+      bit-identical to 0.1.0's (``tests/test_transition_fixture.py``), so results and
+      policies stay valid.
+
+    ## Reset options
+
+    ``target_height_c`` (chords; every command segment), ``target_heights_c`` (one per
+    command segment), ``initial_height_c`` (start trimmed there), ``initial_state``
+    (the model state ``(v, gamma, theta, q, z, x)`` in the physics' units, inside the
+    envelope), ``initial_control`` (``(throttle, elevator_rad)``, default the trim),
+    ``gust_level`` (for this episode) and ``gust``: a discrete gust,
+    ``{"kind": "1-cosine" | "triangular", "amplitude_mps": 3.0, "half_width_m": 15.0,
+    "start_s": 5.0 | "start_x_m": ..., "component": "vertical" | "horizontal"}``.
+    Random draws are made whatever the options, so an override changes only what it
+    names.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"],
+                                          "render_fps": 10}
+    task_class: ClassVar[type[Task]] = Task
+
+    def __init__(self, *, params: VehicleParams = X113, gust_level: str | None = None,
+                 episode_steps: int = C.EPISODE_STEPS,
+                 nose_ahead_of_cg_over_c: float = C.NOSE_AHEAD_OF_CG_OVER_C,
+                 render_mode: str | None = None, **task_kwargs: Any) -> None:
+        engine = make_engine(self.task_class, task_kwargs, params, gust_level, episode_steps,
+                             nose_ahead_of_cg_over_c, None)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of "
+                             f"{self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
+        self.engine: Engine = engine
+        self.task = engine.task
+        self.setup = engine.setup
+        self.params = params
+        self.observation_space = observation_space()
+        self.action_space = action_space(self.task)
+        self._adim = self.task.action_dim
+        self._ashape = (self._adim,)
+        self._history: deque[tuple[float, float]] | None = (
+            deque(maxlen=C.RENDER_HISTORY_STEPS) if render_mode is not None else None)
+        self._window: Any = None
+        self._started = False
+        self._k_flags = tuple(engine.state_layout.index[n]
+                              for n in ("reward", "terminated", "truncated"))
+
+    @property
+    def physics(self):  # pragma: no cover - the earlier name
+        """The :class:`~wig_gym.envs.tasks.EnvSetup` (earlier name ``physics``)."""
+        return self.setup
+
+    def __getstate__(self) -> dict[str, Any]:
+        d = self.__dict__.copy()
+        d["_window"] = None  # a pygame window does not pickle
+        return d
+
+    # -- Gymnasium API -------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None,
+              options: Mapping[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        # A reset that raises changes nothing: the generator and the state are restored.
+        saved = (copy.deepcopy(self.__dict__.get("_np_random")),
+                 self.__dict__.get("_np_random_seed"))
+        snapshot = copy.deepcopy((self.engine.state, self.engine.params, self.engine.obs))
+        try:
+            super().reset(seed=seed)
+            ep = self.task.sample(self.np_random, self.setup, options, self.engine.level)
+            self.engine.install(ep, self.np_random)
+        except Exception:
+            self._np_random, self._np_random_seed = saved
+            self.engine.state, self.engine.params, self.engine.obs = snapshot
+            raise
+        self._started = True
+        info = self.engine.info()
+        if self._history is not None:
+            self._history.clear()
+            self._history.append((0.0, info["height_m"]))
+        if self.render_mode == "human":
+            self.render()
+        return self.engine.obs.copy(), info
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        eng = self.engine
+        act = eng.actions
+        # Fast path: a float array of the right shape of finite values (the kernel
+        # saturates to [-1, 1]; comparisons are False for NaN, so NaN takes the slow path).
+        if type(action) is np.ndarray and action.shape == self._ashape and (
+                action.dtype.kind == "f"):
+            vals = action.tolist()
+            a0 = vals[0]
+            a1 = vals[1] if self._adim == 2 else 0.0
+            if -_BIG < a0 < _BIG and -_BIG < a1 < _BIG:
+                act[0] = a0
+                if self._adim == 2:
+                    act[1] = a1
+            else:
+                act[:] = parse_action(action, self._adim)
+        else:
+            act[:] = parse_action(action, self._adim)
+        eng.refill(self.np_random)
+        eng.step()
+        s = eng.state.s
+        kr, kt, ku = self._k_flags
+        info = eng.info()
+        if self._history is not None:
+            self._history.append((info["t_s"], info["height_m"]))
+            if self.render_mode == "human":
+                self.render()
+        return (eng.obs.copy(), float(s[kr]), bool(s[kt] > 0.5), bool(s[ku] > 0.5), info)
+
+    # -- rendering -----------------------------------------------------------------------
+    def render_view(self) -> dict[str, Any]:
+        """The physical quantities a renderer draws (m, deg, s)."""
+        if not self._started:
+            raise RuntimeError("call reset() before render()")
+        return self.engine.render_view(None, list(self._history or ()))
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode="
+                            "'rgb_array' or 'human' to gymnasium.make")
+            return None
+        try:
+            from . import rendering  # optional: written separately, needs pygame
+        except ImportError as exc:
+            raise RuntimeError("wig_gym.envs.rendering is not available (rendering needs "
+                               "that module and pygame)") from exc
+        view = self.render_view()
+        if self.render_mode == "rgb_array":
+            return rendering.render_frame(view, 600, 400)
+        if self._window is None:
+            self._window = rendering.HumanWindow(fps=self.metadata["render_fps"],
+                                                 size=(600, 400), caption=self.task.env_id)
+        self._window.show(view)
+        return None
+
+    def close(self) -> None:
+        if self._window is not None:
+            self._window.close()
+            self._window = None
+
+
+class WIGHeightEnv(WIGEnv):
+    """Hold a commanded height through the transition regime (``WIGHeight-v0``).
+
+    ## Description
+
+    The note's "transition height regime" ``0.5 < h/c < 2`` is where the P-branch
+    (phugoid) of the WIG is unstable and no stable trimmed flight exists with fixed
+    controls (Staufenbiel 1978, Fig. 1 and Fig. 2a). The agent holds a commanded height
+    there with elevator and throttle against Dryden turbulence (default moderate).
+
+    ## Action Space
+
+    | Num | Action   | Min | Max | Mapping                                 |
+    |-----|----------|-----|-----|-----------------------------------------|
+    | 0   | throttle | -1  | 1   | ``(a + 1)/2`` of ``thrust_max``          |
+    | 1   | elevator | -1  | 1   | ``a * elevator_limit`` (rad)             |
+
+    ## Observation Space
+
+    See :class:`WIGEnv` (10 normalised components, float32).
+
+    ## Rewards
+
+    ``r = 1/(1 + (e/0.1)^2) - 0.1 min((dV/0.05)^2, 1) - 0.05 (da_thr^2 + da_elev^2)/8``
+    with ``e`` the height error in chords, ``dV = (V - V_ref)/V_ref`` and ``da`` the
+    change of the (saturated) action since the last step; so ``r`` is in
+    ``[-0.15, 1]``, positive when holding the target, and ``-1`` on termination.
+
+    ## Starting State
+
+    Target ``h_target ~ U(target_range_c)`` (default 0.6-1.8 chords); the craft starts
+    trimmed (``C_L = C_L0``, level, zero rates) at ``h_target + U(-1, 1) *
+    initial_offset_c`` (default 0.15 chords), with the trim's throttle and elevator.
+
+    ## Episode End
+
+    See :class:`WIGEnv`; height envelope ``h/c <= 4``. ``info["success"]`` is true on the
+    last step if the episode reached the time limit and the height error stayed within
+    ``band_c`` (0.1 chords) for the final ``hold_s`` (20 s, capped at the episode length);
+    ``info["in_band_s"]`` is the current time in the band.
+
+    ## Arguments
+
+    Common ones (see :class:`WIGEnv`, default ``gust_level="moderate"``), plus
+    ``target_range_c`` (pair within [0.1, 3]), ``initial_offset_c`` ([0, 0.5]),
+    ``band_c`` ([0.005, 1]), ``hold_s`` ([0, 1e5] s).
+    """
+
+    task_class = HeightTask
+
+    def __init__(self, *, params: VehicleParams = X113, gust_level: str | None = None,
+                 episode_steps: int = C.EPISODE_STEPS,
+                 nose_ahead_of_cg_over_c: float = C.NOSE_AHEAD_OF_CG_OVER_C,
+                 render_mode: str | None = None,
+                 target_range_c: tuple[float, float] = (0.6, 1.8),
+                 initial_offset_c: float = 0.15, band_c: float = 0.1,
+                 hold_s: float = 20.0) -> None:
+        super().__init__(params=params, gust_level=gust_level, episode_steps=episode_steps,
+                         nose_ahead_of_cg_over_c=nose_ahead_of_cg_over_c,
+                         render_mode=render_mode, target_range_c=target_range_c,
+                         initial_offset_c=initial_offset_c, band_c=band_c, hold_s=hold_s)
+
+
+class WIGFlareEnv(WIGEnv):
+    """Flare from a descent into ground-effect cruise (``WIGFlare-v0``).
+
+    ## Description
+
+    The craft starts in a steady descent (default 2.5-3.5 deg) out of ground effect
+    (default 3-5 chords) and must capture and hold a ground-effect cruise height
+    (default 0.2-0.4 chords) without touching the surface: the note's "automatic flare"
+    (Fig. 2b) done deliberately, with a bounded sink rate at capture.
+
+    ## Action Space
+
+    As :class:`WIGHeightEnv` (throttle, elevator).
+
+    ## Rewards
+
+    ``r = 1/(1 + |e|/0.2) - 0.3 [e < 0.5] min(max(sink - s_max, 0)/s_max, 1)
+    - 0.05 (da_thr^2 + da_elev^2)/8`` with ``e`` the height error (chords), ``sink``
+    the sink rate (m/s) and ``s_max = max_capture_sink_mps``; ``-1`` on termination.
+
+    ## Starting State
+
+    Trimmed (``C_L = C_L0``, zero rates) on the descent path at ``h0 ~
+    U(start_height_range_c)``; target ``~ U(target_range_c)``; descent angle ``~
+    U(descent_deg_range)``.
+
+    ## Episode End
+
+    See :class:`WIGEnv`; height envelope ``h/c <= 7``. *Capture* is the first step with
+    ``|e| <= band_c`` (0.1 chords); ``info["captured"]``, ``info["capture_sink_mps"]``
+    (sink rate then) and ``info["left_band"]`` (left the band after capture) track it.
+    ``info["success"]`` is true on the last step if the episode reached the time limit,
+    the capture sink rate was at most ``max_capture_sink_mps`` (0.5 m/s) and the craft
+    never left the band after capture.
+
+    ## Arguments
+
+    Common ones (default ``gust_level="light"``), plus ``start_height_range_c``
+    (within [1, 6]), ``target_range_c`` (within [0.1, 1]), ``descent_deg_range``
+    (within [0, 10]), ``band_c`` ([0.02, 0.5]), ``max_capture_sink_mps`` ([0.01, 10]).
+    """
+
+    task_class = FlareTask
+
+    def __init__(self, *, params: VehicleParams = X113, gust_level: str | None = None,
+                 episode_steps: int = C.EPISODE_STEPS,
+                 nose_ahead_of_cg_over_c: float = C.NOSE_AHEAD_OF_CG_OVER_C,
+                 render_mode: str | None = None,
+                 start_height_range_c: tuple[float, float] = (3.0, 5.0),
+                 target_range_c: tuple[float, float] = (0.2, 0.4),
+                 descent_deg_range: tuple[float, float] = (2.5, 3.5), band_c: float = 0.1,
+                 max_capture_sink_mps: float = 0.5) -> None:
+        super().__init__(params=params, gust_level=gust_level, episode_steps=episode_steps,
+                         nose_ahead_of_cg_over_c=nose_ahead_of_cg_over_c,
+                         render_mode=render_mode, start_height_range_c=start_height_range_c,
+                         target_range_c=target_range_c, descent_deg_range=descent_deg_range,
+                         band_c=band_c, max_capture_sink_mps=max_capture_sink_mps)
+
+
+class WIGThrustAltitudeEnv(WIGEnv):
+    """Change between ground-effect heights by throttle alone (``WIGThrustAltitude-v0``).
+
+    ## Description
+
+    The note's Fig. 3b: with the elevator fixed at its trim, thrust is "a very
+    favorable means of height control" in ground effect. The elevator stays at the
+    trim of the starting height all episode; the commanded height steps every
+    ``segment_s`` (15 s) to a new value in ``target_range_c`` (0.15-0.45 chords).
+
+    ## Action Space
+
+    | Num | Action   | Min | Max | Mapping                         |
+    |-----|----------|-----|-----|---------------------------------|
+    | 0   | throttle | -1  | 1   | ``(a + 1)/2`` of ``thrust_max``  |
+
+    ## Rewards
+
+    ``r = 1/(1 + (e/0.05)^2) - 0.05 da_thr^2/4``; ``-1`` on termination.
+
+    ## Starting State
+
+    Trimmed level at ``h0 ~ U(target_range_c)``; each segment's command is the previous
+    one (``h0`` for the first) moved up or down (random) by ``~ U(step_range_c)``
+    (0.05-0.2 chords), flipped and clamped to stay in ``target_range_c``.
+
+    ## Episode End
+
+    See :class:`WIGEnv`; height envelope ``h/c <= 2``. ``info["success"]`` is true on
+    the last step if the episode reached the time limit and the height error was within
+    ``band_c`` (0.05 chords) during the last ``settle_window_s`` (5 s) of every segment
+    (``info["missed_settle"]`` turns true at the first miss).
+
+    ## Arguments
+
+    Common ones (default ``gust_level="none"``: throttle alone cannot reject the
+    turbulence's headwind gusts), plus ``target_range_c`` (within [0.05, 1]),
+    ``step_range_c`` (within [0, 0.95]), ``segment_s`` ([0.1, 1e5]), ``band_c``
+    ([0.005, 0.5]), ``settle_window_s`` ([0, segment_s]).
+    """
+
+    task_class = ThrustAltitudeTask
+
+    def __init__(self, *, params: VehicleParams = X113, gust_level: str | None = None,
+                 episode_steps: int = C.EPISODE_STEPS,
+                 nose_ahead_of_cg_over_c: float = C.NOSE_AHEAD_OF_CG_OVER_C,
+                 render_mode: str | None = None,
+                 target_range_c: tuple[float, float] = (0.15, 0.45),
+                 step_range_c: tuple[float, float] = (0.05, 0.2), segment_s: float = 15.0,
+                 band_c: float = 0.05, settle_window_s: float = 5.0) -> None:
+        super().__init__(params=params, gust_level=gust_level, episode_steps=episode_steps,
+                         nose_ahead_of_cg_over_c=nose_ahead_of_cg_over_c,
+                         render_mode=render_mode, target_range_c=target_range_c,
+                         step_range_c=step_range_c, segment_s=segment_s, band_c=band_c,
+                         settle_window_s=settle_window_s)
+
+
+ENV_CLASSES: dict[str, type[WIGEnv]] = {
+    cls.task_class.env_id: cls for cls in (WIGHeightEnv, WIGFlareEnv, WIGThrustAltitudeEnv)
+}

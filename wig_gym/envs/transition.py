@@ -1,0 +1,228 @@
+"""The one transition of the WIG envs: ``initial / step / evaluate / info``, generic.
+
+Written once over the :class:`~wig_gym.physics.backend.Backend` (in the spirit of
+Gymnasium's phys2d functional envs and gymnax) on named fields: ``P`` the env's
+:class:`~wig_gym.envs.state.EnvParams`, ``S`` its :class:`~wig_gym.envs.state.EnvState`
+(views with one attribute per field), the buffers ``(noise, hist, targets)``. The same
+code runs
+
+* on Python floats (the reference, and the resets of the single env),
+* on NumPy rows over envs (the vector env without a compiler, and its resets),
+* traced by ``tools/gen_kernel.py`` into the compiled kernel ``wig_gym/physics/_kernel.c``
+  and the straight-line Python step ``wig_gym/physics/_kernel_py.py``, which the single
+  and the vector env call per step.
+
+Randomness stays outside: the adapters draw the episode (:meth:`Task.sample`) and the
+noise blocks from each env's own generator, exactly as before, and the transition reads
+them. One step is: action mapping and saturation, one RK4 step with the held gust input,
+the command schedule, the Dryden update from the next noise row, the tail delay, the
+discrete gust, the gust input for the next step, and :func:`evaluate` (observation,
+reward, termination, task memory and success).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from wig_gym.physics.backend import Backend
+from wig_gym.physics.dynamics import check_result, check_state, clearance, rk4
+from wig_gym.physics.gusts import discrete_gust, gust_input, tail_delay
+from wig_gym.physics.turbulence import N_NOISE, dryden_init, dryden_step
+
+from . import constants as C
+from .tasks import Task
+
+_DEG = 180.0 / math.pi
+#: Exactly 10.0, so that ``t_s = t / 10`` is exact in info.
+STEPS_PER_S = 1.0 / C.DT_S
+
+_O = C.OBS_OFFSET
+_K = tuple(1.0 / s for s in C.OBS_SCALE)
+# The normalisation below is written out for these constants (zero offsets and unit
+# scales skipped: they would cost array passes in the NumPy backend).
+if (_O[0], _O[2], _O[3], _O[5], _O[7], _O[9], _K[1], _K[7], _K[9]) != (0.0,) * 6 + (1.0,) * 3:
+    raise RuntimeError("update transition.evaluate's observation formulas to OBS_OFFSET and "
+                       "OBS_SCALE")  # pragma: no cover
+
+
+def _clip1(B: Backend, a: Any) -> Any:
+    return B.minimum(B.maximum(a, -1.0), 1.0)
+
+
+def evaluate(B: Backend, P: Any, S: Any, task: Task, da2: Any, stepping: bool
+             ) -> tuple[Any, ...]:
+    """Observation, reward, termination, task memory and success at the state ``S``.
+
+    Writes the evaluation fields of ``S`` (``reward`` ... ``vertical_speed``) and, when
+    ``stepping``, the task memory; at a reset (``stepping=False``) reward, flags and
+    success are zero and the memory stays as installed. Returns the ten observation
+    components (normalised, not yet clipped to ``OBS_LIMIT``). The airspeed and angle of
+    attack are air data (pitot, alpha vane: with the gust input ``S.u_gust``,
+    ``S.alpha_gust_wing``); everything else is the inertial motion.
+    """
+    v, gam, th, q = S.v, S.gamma, S.theta, S.q
+    h = P.mu * S.z
+    e = h - S.h_ref
+    low = clearance(B, h, th, P.te_c, P.nose_c)
+    alpha = th - gam
+    ev = (v - P.v_ref) / P.v_ref
+    q_s = q * P.inv_tn
+    vs = v * B.sin(gam) * P.vs_c
+    contact = low <= 0.0
+    stalled = alpha > P.a_stall
+    outside = ((h > P.h_max) | (v < P.v_lo) | (v > P.v_hi)
+               | (B.abs(gam) > C.FLIGHT_PATH_LIMIT_RAD) | (B.abs(th) > C.PITCH_LIMIT_RAD)
+               | (B.abs(q_s) > C.PITCH_RATE_LIMIT_RAD_S) | (alpha < C.ALPHA_MIN_RAD))
+    if stepping:
+        t = S.t
+        term = contact | stalled | outside
+        trunc = t >= P.episode_steps
+        r = B.where(term, C.TERMINAL_REWARD, task.reward(B, P, e, ev, vs * P.chord, da2))
+        success = task.progress(B, P, S, e, vs * P.chord, t, term, trunc)
+        S.reward = r
+        S.terminated = term
+        S.truncated = trunc
+        S.success = success
+    else:
+        S.reward = 0.0
+        S.terminated = False
+        S.truncated = False
+        S.success = False
+    S.contact = contact
+    S.stalled = stalled
+    S.outside = outside
+    S.clearance = low
+    S.vertical_speed = vs
+    thr, de = S.throttle, S.elevator
+    ev_air = (v + S.u_gust - P.v_ref) / P.v_ref
+    return (e * _K[0], h - _O[1], ev_air * _K[2], gam * _K[3], (th - _O[4]) * _K[4],
+            q_s * _K[5], (alpha + S.alpha_gust_wing - _O[6]) * _K[6], vs, (thr - _O[8]) * _K[8],
+            de * P.inv_lim)
+
+
+def step(B: Backend, P: Any, S: Any, buffers: tuple[Any, Any, Any], task: Task, table: Any,
+         a0: Any, a1: Any, check: Any) -> tuple[Any, ...]:
+    """Advance ``S`` by one env step under the action ``(a0, a1)`` (finite numbers; they
+    saturate to [-1, 1]; ``a1`` is ignored by one-action tasks); returns the observation
+    of :func:`evaluate`. ``check(cond, message)`` is the backend's contract check (a
+    non-finite or zero-speed state raises ``ValueError(message)``)."""
+    noise, hist, targets = buffers
+    a0 = _clip1(B, a0)
+    d0 = a0 - S.action0
+    thr = 0.5 * (a0 + 1.0)
+    if task.action_dim == 2:
+        a1 = _clip1(B, a1)
+        d1 = a1 - S.action1
+        da2 = (d0 * d0 + d1 * d1) * 0.125
+        de = a1 * P.elevator_limit
+    else:
+        da2 = d0 * d0 * 0.25
+        de = S.elevator
+    y = (S.v, S.gamma, S.theta, S.q, S.z, S.x)
+    check_state(B, check, y)
+    y = rk4(B, P, table, y, thr, de, S.alpha_gust_wing, S.alpha_gust_tail, S.u_gust, P.dt_tau)
+    check_result(B, check, y)
+    t = S.t + 1.0
+    h_ref = targets.get(B.minimum(B.floordiv(t, P.seg_steps), P.last_seg))
+    # Turbulence for the coming step from the next noise row (zeros, with zero filter
+    # coefficients, when it is off: exact +0.0 gusts).
+    row = S.noise_row
+    base = row * float(N_NOISE)
+    s0, s1, s2, s3, w, u = dryden_step(B, P, S.turb_s0, S.turb_s1, S.turb_s2, S.turb_s3,
+                                       noise.get(base), noise.get(base + 1.0),
+                                       noise.get(base + 2.0), noise.get(base + 3.0))
+    pos = S.hist_pos + 1.0
+    pos = B.where(pos >= P.hist_len, pos - P.hist_len, pos)
+    hist.set(pos, w)
+    wt = tail_delay(B, hist.get, pos, P.hist_len, P.lag_m, P.lag_1f, P.lag_f)
+    dw, dwt, du = discrete_gust(B, P, y[5], P.tail_nd)
+    w, wt, u = w + dw, wt + dwt, u + du
+    agw, agt, ug = gust_input(B, y[0], w, wt, u, P.v_n, P.inv_vn)
+    # Store (after the checks: a state that fails them is left as it was).
+    S.action0 = a0
+    if task.action_dim == 2:
+        S.action1 = a1
+        S.elevator = de
+    S.throttle = thr
+    S.v, S.gamma, S.theta, S.q, S.z, S.x = y
+    S.t = t
+    S.h_ref = h_ref
+    S.turb_s0, S.turb_s1, S.turb_s2, S.turb_s3 = s0, s1, s2, s3
+    S.noise_row = row + 1.0
+    S.hist_pos = pos
+    S.gust_w_mps, S.gust_u_mps = w, u
+    S.alpha_gust_wing, S.alpha_gust_tail, S.u_gust = agw, agt, ug
+    return evaluate(B, P, S, task, da2, True)
+
+
+def initial(B: Backend, P: Any, S: Any, buffers: tuple[Any, Any, Any], task: Task,
+            hist_rows: int, y: tuple[Any, ...], thr: Any, de: Any) -> tuple[Any, ...]:
+    """Install an episode (state ``y``, controls ``thr``, ``de``) in ``S``: the targets
+    and the first noise block are already in the buffers, the episode's turbulence and
+    gust in ``P``. Returns the observation at reset (:func:`evaluate`)."""
+    noise, hist, targets = buffers
+    S.v, S.gamma, S.theta, S.q, S.z, S.x = y
+    S.throttle = thr
+    S.elevator = de
+    S.action0 = 2.0 * thr - 1.0
+    S.action1 = de / P.elevator_limit
+    S.t = 0.0
+    S.h_ref = targets.get(0)
+    for f in task.memory_fields:
+        setattr(S, f.name, 0.0)
+    s0, s1, s2, s3, w, u = dryden_init(B, P, noise.get(0), noise.get(1), noise.get(2),
+                                       noise.get(3))
+    S.turb_s0, S.turb_s1, S.turb_s2, S.turb_s3 = s0, s1, s2, s3
+    S.noise_row = 1.0
+    for j in range(hist_rows):
+        hist.set(j, w)
+    S.hist_pos = 0.0
+    wt = P.lag_1f * w + P.lag_f * w
+    dw, dwt, du = discrete_gust(B, P, y[5], P.tail_nd)
+    w, wt, u = w + dw, wt + dwt, u + du
+    S.gust_w_mps, S.gust_u_mps = w, u
+    S.alpha_gust_wing, S.alpha_gust_tail, S.u_gust = gust_input(B, y[0], w, wt, u, P.v_n,
+                                                                P.inv_vn)
+    return evaluate(B, P, S, task, 0.0, False)
+
+
+def info(B: Backend, P: Any, S: Any, task: Task) -> dict[str, Any]:
+    """The info entries of the state ``S``, in physical units (generic)."""
+    chord = P.chord
+    h = S.z * P.mu
+    h_ref = S.h_ref
+    gam, th = S.gamma, S.theta
+    out = {
+        "t_s": S.t / STEPS_PER_S,
+        "downrange_m": S.x * P.s_n,
+        "height_m": h * chord,
+        "target_height_m": h_ref * chord,
+        "height_error_m": (h - h_ref) * chord,
+        "clearance_m": S.clearance * chord,
+        "speed_mps": S.v * P.v_n,
+        "flight_path_deg": gam * _DEG,
+        "pitch_deg": th * _DEG,
+        "alpha_deg": (th - gam) * _DEG,
+        "pitch_rate_dps": S.q * P.deg_tn,
+        "vertical_speed_mps": S.vertical_speed * chord,
+        "throttle": S.throttle,
+        "elevator_deg": S.elevator * _DEG,
+        "gust_w_mps": S.gust_w_mps,
+        "gust_u_mps": S.gust_u_mps,
+        "surface_contact": S.contact > 0.5,
+        "stalled": S.stalled > 0.5,
+        "envelope_exceeded": S.outside > 0.5,
+        "success": S.success > 0.5,
+    }
+    out.update(task.memory_info(S))
+    return out
+
+
+def terminated_reason(S: Any) -> str | None:
+    """Why the episode ended (for rendering), or None."""
+    if not S.terminated > 0.5:
+        return None
+    if S.contact > 0.5:
+        return "surface contact"
+    return "stall" if S.stalled > 0.5 else "left the flight envelope"

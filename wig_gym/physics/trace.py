@@ -1,0 +1,399 @@
+"""A tracing :class:`~wig_gym.physics.backend.Backend`: runs the generic code once on
+symbols and records every operation in order, for ``tools/gen_kernel.py`` to emit as C
+and as straight-line Python.
+
+The recorded program is the generic code's arithmetic exactly: one operation per Python
+operator or backend call, in evaluation order, constants as their exact values. The
+emitters keep that order and spell each operation with the same IEEE semantics (``min``
+and ``max`` as Python's builtins select, ``where`` as a conditional, ``//`` as CPython's
+float floor division), so the generated code gives the same bits as the generic code run
+on floats or arrays. Python control flow on a symbol (``if x:``) raises, so a branch
+that would make the trace depend on the data cannot slip in.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from .backend import Backend
+
+_D, _B, _L = "d", "b", "l"  # double, bool, long
+
+
+class Sym:
+    """A value of the traced program."""
+
+    __slots__ = ("id", "kind", "tr")
+
+    def __init__(self, tr: Tracer, kind: str, id_: int) -> None:
+        self.tr, self.kind, self.id = tr, kind, id_
+
+    def __bool__(self) -> bool:
+        raise TypeError("generic code must not branch on a traced value; use B.where")
+
+    def __float__(self) -> float:
+        raise TypeError("a traced value has no float value")
+
+    def _bin(self, op: str, other: Any, swap: bool = False) -> Sym:
+        a, b = (other, self) if swap else (self, other)
+        return self.tr.op(op, a, b)
+
+    def __add__(self, o): return self._bin("+", o)
+    def __radd__(self, o): return self._bin("+", o, True)
+    def __sub__(self, o): return self._bin("-", o)
+    def __rsub__(self, o): return self._bin("-", o, True)
+    def __mul__(self, o): return self._bin("*", o)
+    def __rmul__(self, o): return self._bin("*", o, True)
+    def __truediv__(self, o): return self._bin("/", o)
+    def __rtruediv__(self, o): return self._bin("/", o, True)
+    def __neg__(self): return self.tr.op("neg", self)
+    def __lt__(self, o): return self._bin("<", o)
+    def __le__(self, o): return self._bin("<=", o)
+    def __gt__(self, o): return self._bin(">", o)
+    def __ge__(self, o): return self._bin(">=", o)
+    def __and__(self, o): return self._bin("&", o)
+    def __rand__(self, o): return self._bin("&", o, True)
+    def __or__(self, o): return self._bin("|", o)
+    def __ror__(self, o): return self._bin("|", o, True)
+    def __xor__(self, o): return self._bin("^", o)
+    def __rxor__(self, o): return self._bin("^", o, True)
+
+    def __floordiv__(self, o): return self.tr.op("floordiv", self, o)
+
+    def __getitem__(self, k: int) -> Sym:  # rows of a table lookup
+        if self.kind != "rows":
+            raise TypeError("only table rows are indexable")
+        return self.tr.op("row", self, int(k))
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+@dataclass
+class Op:
+    """``out = op(args)``; ``out`` is None for stores and checks."""
+
+    op: str
+    out: Sym | None
+    args: tuple[Any, ...]
+
+
+_CMP = {"<", "<=", ">", ">=", "==", "!="}
+_BOOL = {"&", "|", "^"}
+
+
+@dataclass
+class Tracer:
+    """Records a program. Make inputs with :meth:`store` views and :meth:`arg`."""
+
+    ops: list[Op] = field(default_factory=list)
+    n: int = 0
+    #: Error codes of :meth:`check`, in order: ``(code, message)``.
+    checks: list[str] = field(default_factory=list)
+
+    def new(self, kind: str) -> Sym:
+        self.n += 1
+        return Sym(self, kind, self.n)
+
+    def op(self, name: str, *args: Any) -> Sym:
+        for a in args:
+            if isinstance(a, Sym) and a.tr is not self:  # pragma: no cover
+                raise ValueError("symbols of two traces mixed")
+        if name in _CMP or name == "isfinite" or name == "not":
+            kind = _B
+        elif name in _BOOL:
+            kind = _B
+        elif name == "index":
+            kind = _L
+        elif name == "rows":
+            kind = "rows"
+        elif name == "where":
+            a, b = args[1], args[2]
+            both_bool = all(isinstance(x, bool) or (isinstance(x, Sym) and x.kind == _B)
+                            for x in (a, b))
+            kind = _B if both_bool else _D
+        else:
+            kind = _D
+        out = self.new(kind)
+        self.ops.append(Op(name, out, args))
+        return out
+
+    def arg(self, name: str) -> Sym:
+        """A scalar argument of the program (double)."""
+        out = self.new(_D)
+        self.ops.append(Op("arg", out, (name,)))
+        return out
+
+    def check(self, cond: Any, message: str) -> None:
+        """Fail the step with ``ValueError(message)`` unless ``cond`` (every backend)."""
+        if isinstance(cond, bool):
+            if not cond:  # pragma: no cover - constant failure is a bug in the caller
+                raise ValueError(message)
+            return
+        self.checks.append(message)
+        self.ops.append(Op("check", None, (cond, len(self.checks))))
+
+    # -- backend ---------------------------------------------------------------------
+    def backend(self) -> Backend:
+        op = self.op
+        return Backend(
+            "trace", lambda x: op("sin", x), lambda x: op("cos", x), lambda x: op("sqrt", x),
+            lambda a, b: op("min", a, b), lambda a, b: op("max", a, b),
+            lambda x: op("abs", x), lambda c, a, b: op("where", c, a, b),
+            lambda x: op("not", x), lambda x: op("isfinite", x),
+            lambda a, b: op("floordiv", a, b), lambda u, last: op("index", u, last),
+            lambda table, i: op("rows", table, i), False)
+
+
+class Struct:
+    """Named scalar fields of one of the program's arrays (``P`` or ``S``), traced:
+    reading a field loads it once; assigning stores it (and later reads see the value)."""
+
+    def __init__(self, tr: Tracer, array: str, names: Sequence[str]) -> None:
+        object.__setattr__(self, "_tr", tr)
+        object.__setattr__(self, "_array", array)
+        object.__setattr__(self, "_names", {n: k for k, n in enumerate(names)})
+        object.__setattr__(self, "_cur", {})
+
+    def __getattr__(self, name: str) -> Any:
+        cur = self._cur
+        if name not in cur:
+            if name not in self._names:
+                raise AttributeError(f"{self._array} has no field {name!r}")
+            out = self._tr.new(_D)
+            self._tr.ops.append(Op("load", out, (self._array, self._names[name])))
+            cur[name] = out
+        return cur[name]
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name not in self._names:
+            raise AttributeError(f"{self._array} has no field {name!r}")
+        self._tr.ops.append(Op("store", None, (self._array, self._names[name], value)))
+        self._cur[name] = value
+
+
+class Buffer:
+    """A per-env buffer (``rows x N`` in C), read and written at a traced index."""
+
+    def __init__(self, tr: Tracer, name: str) -> None:
+        self.tr, self.name = tr, name
+
+    def get(self, idx: Any) -> Sym:
+        out = self.tr.new(_D)
+        self.tr.ops.append(Op("gather", out, (self.name, idx)))
+        return out
+
+    def set(self, idx: Any, value: Any) -> None:
+        self.tr.ops.append(Op("scatter", None, (self.name, idx, value)))
+
+
+# -- emitters --------------------------------------------------------------------------------
+
+def _c_const(x: Any) -> str:
+    if isinstance(x, bool):
+        return "1" if x else "0"
+    if isinstance(x, int):
+        return f"{float(x).hex()}"
+    if isinstance(x, float):
+        if math.isinf(x):
+            return "INFINITY" if x > 0 else "(-INFINITY)"
+        return x.hex()
+    raise TypeError(f"cannot emit constant {x!r}")
+
+
+def _py_const(x: Any) -> str:
+    if isinstance(x, bool):
+        return repr(x)
+    if isinstance(x, (int, float)):
+        x = float(x)
+        if math.isinf(x):
+            return "_inf" if x > 0 else "(-_inf)"
+        return repr(x)
+    raise TypeError(f"cannot emit constant {x!r}")
+
+
+def emit_c(ops: Sequence[Op], arrays: dict[str, str], fail: str,
+           shared: Sequence[str] = ()) -> list[str]:
+    """C statements for ``ops`` (inside a loop over env ``i`` of ``N``).
+
+    ``arrays`` maps each loaded, stored or gathered array name to its C pointer; arrays
+    are laid out ``[field * N + i]`` except those in ``shared`` (``[field]``, the same for
+    every env). A gathered buffer ``X`` has ``ROWS_X`` rows; an index outside them fails
+    with code ``OOB``. A failed check runs ``fail`` with ``code`` set.
+    """
+    ctype = {_D: "double", _B: "int", _L: "long"}
+    lines = []
+
+    def v(x: Any) -> str:
+        if isinstance(x, Sym):
+            if x.kind == _L:
+                return f"(double)l{x.id}"
+            return f"{'b' if x.kind == _B else 't'}{x.id}"
+        return _c_const(x)
+
+    def name(s: Sym) -> str:
+        return f"{'b' if s.kind == _B else 'l' if s.kind == _L else 't'}{s.id}"
+
+    def at(arr: str, k: Any) -> str:
+        return f"{arrays[arr]}[{k}]" if arr in shared else f"{arrays[arr]}[{k} * N + i]"
+
+    def bounded(arr: str, idx: Any, j: int) -> str:
+        lines.append(f"long g{j} = (long){v(idx)};")
+        lines.append(f"if (!(g{j} >= 0 && g{j} < ROWS_{arrays[arr]} && {v(idx)} == (double)g{j}))"
+                     f" {{ code = OOB; {fail} }}")
+        return f"g{j}"
+
+    ng = 0
+    for o in ops:
+        a = o.args
+        if o.op == "store":
+            lines.append(f"{at(a[0], a[1])} = {v(a[2])};")
+            continue
+        if o.op == "scatter":
+            ng += 1
+            g = bounded(a[0], a[1], ng)
+            lines.append(f"{arrays[a[0]]}[i * ROWS_{arrays[a[0]]} + {g}] = {v(a[2])};")
+            continue
+        if o.op == "obs":
+            k, x = a
+            lines.append(f"{{ double o = {v(x)}; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; "
+                         f"o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + {k}] = (float)o; }}")
+            continue
+        if o.op == "check":
+            lines.append(f"if (!({v(a[0])})) {{ code = {a[1]}; {fail} }}")
+            continue
+        out = o.out
+        assert out is not None
+        if o.op == "rows":
+            lines.append(f"const double *r{out.id} = {arrays[a[0]]} + "
+                         f"l{a[1].id} * ROW;")
+            continue
+        if o.op == "row":
+            lines.append(f"double {name(out)} = r{a[0].id}[{a[1]}];")
+            continue
+        if o.op == "load":
+            e = at(a[0], a[1])
+        elif o.op == "arg":
+            e = a[0]
+        elif o.op == "gather":
+            ng += 1
+            g = bounded(a[0], a[1], ng)
+            e = f"{arrays[a[0]]}[i * ROWS_{arrays[a[0]]} + {g}]"
+        elif o.op in ("+", "-", "*", "/"):
+            e = f"{v(a[0])} {o.op} {v(a[1])}"
+        elif o.op in _CMP:
+            e = f"{v(a[0])} {o.op} {v(a[1])}"
+        elif o.op in _BOOL:
+            e = f"{v(a[0])} {o.op} {v(a[1])}"
+        elif o.op == "neg":
+            e = f"-{v(a[0])}"
+        elif o.op == "not":
+            e = f"!{v(a[0])}"
+        elif o.op in ("sin", "cos", "sqrt"):
+            e = f"{o.op}({v(a[0])})"
+        elif o.op == "abs":
+            e = f"fabs({v(a[0])})"
+        elif o.op == "isfinite":
+            e = f"isfinite({v(a[0])})"
+        elif o.op == "min":  # Python's min(a, b): b if b < a else a
+            e = f"({v(a[1])} < {v(a[0])}) ? {v(a[1])} : {v(a[0])}"
+        elif o.op == "max":
+            e = f"({v(a[1])} > {v(a[0])}) ? {v(a[1])} : {v(a[0])}"
+        elif o.op == "where":
+            e = f"{v(a[0])} ? {v(a[1])} : {v(a[2])}"
+        elif o.op == "floordiv":
+            e = f"wig_floordiv({v(a[0])}, {v(a[1])})"
+        elif o.op == "index":
+            # int(u) of Python for 0 <= u < 2^52, clamped to ``last``; anything else
+            # (NaN) takes interval 0 and the NaN propagates to the result.
+            u, last = v(a[0]), v(a[1])
+            e = (f"({u} >= 0.0 && {u} < 4503599627370496.0) ? "
+                 f"(((long){u} > (long){last}) ? (long){last} : (long){u}) : 0")
+        else:  # pragma: no cover
+            raise ValueError(f"no C for op {o.op}")
+        lines.append(f"{ctype[out.kind]} {name(out)} = {e};")
+    return lines
+
+
+def emit_py(ops: Sequence[Op], arrays: dict[str, str], oob: int) -> list[str]:
+    """Python statements for ``ops`` on one env: ``P`` and ``S`` lists indexed by field,
+    buffers lists indexed by row (an index outside returns ``oob``), the observation into
+    the list ``O``. A failed check returns its code."""
+    lines = []
+
+    def bounded(arr: str, idx: Any, j: int) -> str:
+        lines.append(f"g{j} = int({v(idx)})")
+        lines.append(f"if not (0 <= g{j} < len({arrays[arr]}) and g{j} == {v(idx)}):")
+        lines.append(f"    return {oob}")
+        return f"g{j}"
+
+    ng = 0
+
+    def v(x: Any) -> str:
+        if isinstance(x, Sym):
+            return f"t{x.id}"
+        return _py_const(x)
+
+    for o in ops:
+        a = o.args
+        if o.op == "store":
+            lines.append(f"{arrays[a[0]]}[{a[1]}] = {v(a[2])}")
+            continue
+        if o.op == "scatter":
+            ng += 1
+            g = bounded(a[0], a[1], ng)
+            lines.append(f"{arrays[a[0]]}[{g}] = {v(a[2])}")
+            continue
+        if o.op == "obs":
+            k, x = a
+            lines.append(f"o = {v(x)}")
+            lines.append("o = -OBS_LIMIT if -OBS_LIMIT > o else o")
+            lines.append(f"O[{k}] = OBS_LIMIT if OBS_LIMIT < o else o")
+            continue
+        if o.op == "check":
+            lines.append(f"if not {v(a[0])}:")
+            lines.append(f"    return {a[1]}")
+            continue
+        out = o.out
+        assert out is not None
+        if o.op == "rows":
+            e = f"{arrays[a[0]]}[{v(a[1])}]"
+        elif o.op == "row":
+            e = f"t{a[0].id}[{a[1]}]"
+        elif o.op == "load":
+            e = f"{arrays[a[0]]}[{a[1]}]"
+        elif o.op == "arg":
+            e = a[0]
+        elif o.op == "gather":
+            ng += 1
+            e = f"{arrays[a[0]]}[{bounded(a[0], a[1], ng)}]"
+        elif o.op in ("+", "-", "*", "/") or o.op in _CMP or o.op in _BOOL:
+            e = f"{v(a[0])} {o.op} {v(a[1])}"
+        elif o.op == "neg":
+            e = f"-{v(a[0])}"
+        elif o.op == "not":
+            e = f"not {v(a[0])}"
+        elif o.op in ("sin", "cos", "sqrt", "isfinite"):
+            e = f"_{o.op}({v(a[0])})"
+        elif o.op == "abs":
+            e = f"abs({v(a[0])})"
+        elif o.op == "min":
+            e = f"{v(a[1])} if {v(a[1])} < {v(a[0])} else {v(a[0])}"
+        elif o.op == "max":
+            e = f"{v(a[1])} if {v(a[1])} > {v(a[0])} else {v(a[0])}"
+        elif o.op == "where":
+            e = f"{v(a[1])} if {v(a[0])} else {v(a[2])}"
+        elif o.op == "floordiv":
+            e = f"{v(a[0])} // {v(a[1])}"
+        elif o.op == "index":
+            e = f"int({v(a[0])})"
+            lines.append(f"t{out.id} = {e}")
+            lines.append(f"if t{out.id} > {v(a[1])}:")
+            lines.append(f"    t{out.id} = int({v(a[1])})")
+            continue
+        else:  # pragma: no cover
+            raise ValueError(f"no Python for op {o.op}")
+        lines.append(f"t{out.id} = {e}")
+    return lines
