@@ -69,8 +69,8 @@ from typing import Any
 import numpy as np
 
 from wig_gym.envs import constants as C
-from wig_gym.envs.gusts import turbulence_filter
 from wig_gym.physics import X113, VehicleParams, get_model, trim
+from wig_gym.physics.turbulence import turbulence_filter
 
 from .lqr_design import DESIGN_TURBULENCE
 

@@ -8,11 +8,11 @@ augmented with
 
 * the integral of the height error ``xi' = h/c - h_ref/c = mu z - h_ref/c`` (zero
   steady-state error);
-* the envs' Dryden turbulence model (:func:`wig_gym.envs.gusts.turbulence_filter` of
+* the envs' Dryden turbulence model (:func:`wig_gym.physics.turbulence.turbulence_filter` of
   :data:`DESIGN_TURBULENCE`): filter state ``s = (s0, s1, s2 = w, s3)``, ``s <- Phi s +
   F e``, ``u = c_u3 s3`` (m/s); ``alpha_gust_wing = w / V``, ``u_gust = u / v_n``;
 * the tail's delay line ``d_j = w[k - j]``, ``j = 1 .. m + 1`` (``alpha_gust_tail = ((1 -
-  f) w[k - m] + f w[k - m - 1]) / V``, :func:`wig_gym.envs.gusts.tail_lag`).
+  f) w[k - m] + f w[k - m - 1]) / V``, :func:`wig_gym.physics.gusts.tail_lag`).
 
 The gust input is held over a step (as the envs do), so the plant is discretised by ZOH
 (matrix exponential) at the env step with ``(u, g)`` as held inputs.
@@ -56,9 +56,10 @@ import numpy as np
 from scipy.linalg import expm, solve_discrete_are
 from scipy.optimize import root
 
-from wig_gym.envs.gusts import tail_lag, turbulence_filter
 from wig_gym.physics import DEFAULT_DT_SECONDS, X113, VehicleParams, get_model, linearize, trim
+from wig_gym.physics.gusts import tail_lag
 from wig_gym.physics.trim import Trim
+from wig_gym.physics.turbulence import turbulence_filter
 
 #: Acceptable excursions for Bryson's rule: state (v, gamma, theta, q, h/c, int h/c dtau)
 #: and inputs (throttle, elevator rad). Height terms are in chords (converted to z inside).
@@ -160,7 +161,7 @@ class GustModel:
 
 def gust_model(params: VehicleParams = X113, level: str = DESIGN_TURBULENCE) -> GustModel:
     d = turbulence_filter(params, level)
-    m, f = tail_lag(params)
+    m, f = tail_lag(params, DEFAULT_DT_SECONDS)
     return GustModel(phi=np.array(d.phi), qd=np.array(d.chol_qd @ d.chol_qd.T),
                      cu3=float(d.c_u[3]), lag_m=m, lag_f=f)
 

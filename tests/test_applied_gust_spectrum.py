@@ -1,14 +1,14 @@
 """The turbulence the envs apply has the statistics of its specification.
 
 Specification (MIL-F-8785C low-altitude Dryden model, written out here from its formulas,
-never taken from ``wig_gym.physics.disturbances`` or ``wig_gym.envs.gusts``): heights
-clamped to h = 10 ft, ``W20`` = 15/30/45 kt for light/moderate/severe, ``sigma_w = 0.1
-W20``, ``L_w = h``, ``sigma_u = sigma_w / (0.177 + 0.000823 h)^0.4``, ``L_u = h / (0.177 +
-0.000823 h)^1.2`` (h in ft), at the vehicle's reference speed ``V = v_ref v_n``. The
-vertical gust at the wing is the Dryden ``w`` through the span filter ``1 / (1 + T_b s)``,
-``T_b = 4 b / (pi V)``, ``b = 3.16 chord``; the headwind is the point Dryden ``u``; the two
-are independent. The filters are discretised exactly, so the env's samples, every
-``dt = 0.1 s``, are exact samples of the continuous processes.
+never taken from the package's turbulence code): heights clamped to h = 10 ft, ``W20`` =
+15/30/45 kt for light/moderate/severe, ``sigma_w = 0.1 W20``, ``L_w = h``, ``sigma_u =
+sigma_w / (0.177 + 0.000823 h)^0.4``, ``L_u = h / (0.177 + 0.000823 h)^1.2`` (h in ft), at
+the vehicle's reference speed ``V = v_ref v_n``. The vertical gust at the wing is the
+Dryden ``w`` through the span filter ``1 / (1 + T_b s)``, ``T_b = 4 b / (pi V)``, ``b =
+3.16 chord``; the headwind is the point Dryden ``u``; the two are independent. The
+filters are discretised exactly, so the env's samples, every ``dt = 0.1 s``, are exact
+samples of the continuous processes.
 
 What is measured: ``info["gust_w_mps"]`` and ``info["gust_u_mps"]`` of many envs of one
 native vector env per level, through the public API only. Which samples are used, and why:
@@ -22,7 +22,7 @@ native vector env per level, through the public API only. Which samples are used
 * Using "every sample before the env's first episode end" would be biased: how long an
   episode lasts depends on the gusts it met (strong ones end it), so the envs still
   flying at a time have met weaker gusts than the ensemble. Measured (WIGHeight-v0,
-  trim held): among the envs still flying after 2-5 s the headwind variance is 5-10 %
+  trim held): among the envs still flying after 2-5 s the headwind variance is 6-11 %
   below ``sigma_u^2`` in moderate and severe turbulence, as large as the tolerances.
 * So every env contributes the same *fixed* window of its first ``WINDOW[level]`` samples
   (the reset sample, stationary, and the following steps), chosen short enough that the

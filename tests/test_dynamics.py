@@ -135,30 +135,30 @@ def test_compiled_step_is_built_where_a_compiler_is():
     assert STEP_BACKEND == "c"
 
 
-def test_compiled_step_rejects_bad_arguments():
-    if STEP_BACKEND != "c":
-        pytest.skip("compiled step not built")
+def test_every_step_rejects_bad_arguments_with_the_same_value_error():
     model = get_model(X113)
-    with pytest.raises(ValueError, match="state"):
-        model.scalar_step((1.0, 0.0), (0.5, 0.0), 0.1, (0.0, 0.0, 0.0))
-    with pytest.raises(TypeError):
-        model.scalar_step((1.0, 0.0, 0.0, 0.0, 0.03, 0.0), (0.5, "x"), 0.1, (0.0, 0.0, 0.0))
+    for step in (model.step_scalar, model.step_scalar_python):
+        with pytest.raises(ValueError, match="state must have shape"):
+            step((1.0, 0.0), (0.5, 0.0), 0.1, (0.0, 0.0, 0.0))
+        with pytest.raises(ValueError, match="real numbers"):
+            step((1.0, 0.0, 0.0, 0.0, 0.03, 0.0), (0.5, "x"), 0.1, (0.0, 0.0, 0.0))
+        # NaN and zero speed raise instead of propagating or indexing outside the table.
+        with pytest.raises(ValueError, match="state z must be finite"):
+            step((1.0, 0.0, 0.0, 0.0, math.nan, 0.0), (0.5, 0.0), 0.1, (0.0, 0.0, 0.0))
+        with pytest.raises(ValueError, match=r"state v \(speed\) must be > 0"):
+            step((0.0, 0.0, 0.0, 0.0, 0.03, 0.0), (0.5, 0.0), 0.1, (0.0, 0.0, 0.0))
     y = np.zeros((6, 4))
     z = np.zeros(4)
-    with pytest.raises(TypeError, match="float64"):
-        _rk4_module().step_rows(model._c, y, z.astype(np.float32), z, z, z, z, 0.1, 1)
-    with pytest.raises(ValueError, match="N elements"):
-        _rk4_module().step_rows(model._c, y, z, z[:3], z, z, z, 0.1, 1)
-    # NaN propagates instead of indexing outside the table.
-    out = model.scalar_step((1.0, 0.0, 0.0, 0.0, math.nan, 0.0), (0.5, 0.0), 0.1,
-                            (0.0, 0.0, 0.0))
-    assert math.isnan(out[4])
+    with pytest.raises(ValueError, match="shape"):
+        model.step_rows(y[:5], z, z, z, z, z, 0.1)
+    if STEP_BACKEND == "c":
+        from wig_gym.physics import _kernel
 
-
-def _rk4_module():
-    from wig_gym.physics import _rk4
-
-    return _rk4
+        with pytest.raises(ValueError, match="float64"):
+            _kernel.rk4_rows(model._kvec, model.tables.flat, y, z.astype(np.float32), z, z,
+                             z, z, 0.1, 1)
+        with pytest.raises(ValueError, match="4 items"):
+            _kernel.rk4_rows(model._kvec, model.tables.flat, y, z, z[:3], z, z, z, 0.1, 1)
 
 
 def test_libm_and_numpy_agree_on_sin_and_cos():

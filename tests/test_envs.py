@@ -22,7 +22,8 @@ from scipy import integrate
 
 import wig_gym  # noqa: F401  (registers the envs)
 from wig_gym.envs import OBS_OFFSET, OBS_SCALE, FlareTask
-from wig_gym.envs.tasks import ARRAY, FLOAT, Physics
+from wig_gym.envs.state import FieldView, Layout
+from wig_gym.envs.tasks import ARRAY, FLOAT, EnvSetup
 from wig_gym.physics import X113, VehicleParams, get_model
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # human rendering without a display
@@ -69,7 +70,7 @@ def test_spaces(env_id, adim):
 
 
 def test_units_match_hand_values():
-    ph = Physics(X113, 1.5, 600)
+    ph = EnvSetup(X113, 1.5, 600)
     assert ph.v_n == pytest.approx(V_N, rel=1e-12)
     assert ph.chord == pytest.approx(CHORD, rel=1e-12)
     assert CHORD == pytest.approx(1.8646, abs=1e-4)
@@ -82,8 +83,9 @@ def test_reset_starts_trimmed(env_id):
     model = get_model(X113)
     for seed in range(5):
         env.reset(seed=seed)
-        u = env.unwrapped
-        d = model.rhs_scalar(u._y, (u._thr, u._de))
+        s = env.unwrapped.engine.state.as_dict()
+        d = model.rhs_scalar([s[k] for k in ("v", "gamma", "theta", "q", "z", "x")],
+                             (s["throttle"], s["elevator"]))
         assert abs(d[0]) < 1e-12 and abs(d[1]) < 1e-12 and abs(d[3]) < 1e-12
         assert d[2] == 0.0  # zero pitch rate
 
@@ -295,17 +297,18 @@ def test_height_success_only_on_last_step():
 @pytest.mark.parametrize("backend", [FLOAT, ARRAY])
 def test_flare_success_bookkeeping(backend):
     task = FlareTask(band_c=0.1, max_capture_sink_mps=0.5)
-    progress = task.make_progress(backend, None)
+    P = type("P", (), task.param_values(None))
 
     def run(errors, sinks):
-        m = (0.0, 0.0, 0.0)
+        names = [f.name for f in task.memory_fields]
+        M = FieldView([0.0] * 3, Layout(task.memory_fields))
         n = len(errors)
         succ = False
         for t, (e, s) in enumerate(zip(errors, sinks, strict=True), start=1):
             if backend is ARRAY:
                 e, s = np.array([e]), np.array([s])
-            *m, succ = progress(e, -s, t, False, t == n, *m)
-        return bool(np.all(succ)), [float(np.ravel(x)[0]) for x in m]
+            succ = task.progress(backend, P, M, e, -s, t, False, t == n)
+        return bool(np.all(succ)), [float(np.ravel(getattr(M, k))[0]) for k in names]
 
     ok, m = run([2.0, 0.5, 0.08, 0.02, -0.05, 0.0], [1.0, 0.9, 0.3, 0.1, 0.0, 0.0])
     assert ok and m[0] == 1.0 and m[1] == pytest.approx(0.3)

@@ -80,6 +80,14 @@ def trace_step(task) -> Tracer:
     return tr
 
 
+def trace_info(task) -> tuple[Tracer, tuple[str, ...], tuple[object, ...]]:
+    tr = Tracer()
+    B = tr.backend()
+    sl, pl = layouts(task)
+    out = transition.info(B, Struct(tr, "P", pl.names), Struct(tr, "S", sl.names), task)
+    return tr, tuple(out), tuple(out.values())
+
+
 def _py_function(name: str, params: str, body: list[str]) -> str:
     return (f"def {name}({params}):\n" + textwrap.indent("\n".join(body), "    ")
             + "\n    return 0\n")
@@ -107,6 +115,12 @@ def generate() -> tuple[str, str]:
         py += ["", f"{name.upper()}_STATE = {sl.names!r}", f"{name.upper()}_PARAMS = {pl.names!r}",
                f"{name.upper()}_CHECKS = {tuple(tr.checks)!r}", "", ""]
         py.append(_py_function(f"step_{name}", args, emit_py(tr.ops, arrays, OOB)))
+        itr, keys, vals = trace_info(task)
+        body = emit_py(itr.ops, {"P": "P", "S": "S"}, OOB)
+        ret = ", ".join(f"t{v.id}" for v in vals)
+        py += ["", "", f"{name.upper()}_INFO_KEYS = {keys!r}", "", "",
+               f"def info_{name}(P, S):\n" + textwrap.indent("\n".join(body), "    ")
+               + f"\n    return ({ret},)\n"]
         c_kernels.append(_c_step(name, task, tr, len(sl), len(pl)))
         meta.append((name, task.action_dim))
     py += ["", "", "def run(fn, *args):",

@@ -89,13 +89,15 @@ class Engine:
                 raise RuntimeError(f"the generated kernel's {what.lower()} fields differ from "
                                    f"the env's: run `python tools/gen_kernel.py`")
         self.checks = getattr(_kernel_py, f"{u}_CHECKS")
+        self.info_keys = getattr(_kernel_py, f"{u}_INFO_KEYS")
+        self.info_py = getattr(_kernel_py, f"info_{name}")
         self.kernel_c = getattr(_kernel, f"step_{name}") if self.compiled else None
         self.kernel_py = getattr(_kernel_py, f"step_{name}")
         self.tables = get_model(self.params_obj).tables
 
     def __getstate__(self) -> dict[str, Any]:
         d = self.__dict__.copy()
-        for k in ("kernel_c", "kernel_py", "tables", "checks"):
+        for k in ("kernel_c", "kernel_py", "tables", "checks", "info_keys", "info_py"):
             d.pop(k, None)
         return d
 
@@ -141,6 +143,8 @@ class Engine:
             st.targets[:] = list(ep.targets_c)
         else:
             st.targets[col] = ep.targets_c
+        if col is None and not isinstance(self.params.p, list):
+            self._plist = self.params.p.tolist()  # for info(); P changes only here
         o = transition.initial(FLOAT, self.params.view(col), st.view(col), st.buffers(col),
                                self.task, self.hist_len, ep.state, *ep.control)
         a = np.array(o, dtype=np.float32)
@@ -256,14 +260,10 @@ class Engine:
         """The info entries (floats for one env, arrays for a batch)."""
         st = self.state
         if self.num_envs is None:
+            # transition.info, generated as straight-line Python (tools/gen_kernel.py).
             s = st.s if isinstance(st.s, list) else st.s.tolist()
-            p = self.params.p if isinstance(self.params.p, list) else self.params.p.tolist()
-            from .state import FieldView
-
-            out = transition.info(FLOAT, FieldView(p, self.param_layout),
-                                  FieldView(s, self.state_layout), self.task)
-            return {k: (bool(v) if isinstance(v, (bool, np.bool_)) else float(v))
-                    for k, v in out.items()}
+            p = self.params.p if isinstance(self.params.p, list) else self._plist
+            return dict(zip(self.info_keys, self.info_py(p, s), strict=True))
         out = transition.info(NUMPY, self.params.view(), st.view(), self.task)
         # Copies of the state's rows (views), which the next step overwrites.
         return {k: (v.copy() if isinstance(v, np.ndarray) and v.base is not None else v)

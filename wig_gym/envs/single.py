@@ -9,7 +9,6 @@ N envs. See ``docs/envs.md`` and the class docstrings for the full specification
 
 from __future__ import annotations
 
-import copy
 from collections import deque
 from collections.abc import Mapping
 from typing import Any, ClassVar
@@ -23,7 +22,6 @@ from wig_gym.physics import X113, VehicleParams
 from . import constants as C
 from .engine import Engine, make_engine
 from .tasks import FlareTask, HeightTask, Task, ThrustAltitudeTask
-
 
 _BIG = 1.7976931348623157e308  # the largest float: -_BIG < x < _BIG is "finite"
 
@@ -200,18 +198,20 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
     # -- Gymnasium API -------------------------------------------------------------------
     def reset(self, *, seed: int | None = None,
               options: Mapping[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
-        # A reset that raises changes nothing: the generator and the state are restored.
-        saved = (copy.deepcopy(self.__dict__.get("_np_random")),
-                 self.__dict__.get("_np_random_seed"))
-        snapshot = copy.deepcopy((self.engine.state, self.engine.params, self.engine.obs))
+        # A reset that raises changes nothing: the episode is drawn and checked before
+        # anything is installed, and on an error the generator is restored.
+        old = self.__dict__.get("_np_random")
+        saved = (old, self.__dict__.get("_np_random_seed"),
+                 None if old is None else old.bit_generator.state)
         try:
             super().reset(seed=seed)
             ep = self.task.sample(self.np_random, self.setup, options, self.engine.level)
-            self.engine.install(ep, self.np_random)
         except Exception:
-            self._np_random, self._np_random_seed = saved
-            self.engine.state, self.engine.params, self.engine.obs = snapshot
+            self._np_random, self._np_random_seed, state = saved
+            if state is not None:
+                self._np_random.bit_generator.state = state
             raise
+        self.engine.install(ep, self.np_random)
         self._started = True
         info = self.engine.info()
         if self._history is not None:

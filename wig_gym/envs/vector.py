@@ -19,7 +19,6 @@ with ``reset(options={"reset_mask": mask})``).
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar
 
@@ -141,24 +140,28 @@ class WIGVectorEnv(VectorEnv):
                                  f"got {len(seeds)}")
         if mask is not None and not self._started:
             raise RuntimeError("reset() without reset_mask must come first")
-        # A reset that raises changes nothing: work on copies, commit at the end.
+        # A reset that raises changes nothing: new generators go in a copy of the list, the
+        # episodes are drawn and checked before anything is installed, and on an error
+        # the generators' states are restored.
         eng = self.engine
-        snapshot = copy.deepcopy((self._rngs, eng.state, eng.params, eng.obs))
+        rngs = list(self._rngs)
+        for i in ids.tolist():
+            if seeds[i] is not None or rngs[i] is None:
+                rngs[i], _ = seeding.np_random(seeds[i])
+        saved = {i: rngs[i].bit_generator.state for i in ids.tolist()}
         try:
-            rngs = list(self._rngs)
-            for i in ids.tolist():
-                if seeds[i] is not None or rngs[i] is None:
-                    rngs[i], _ = seeding.np_random(seeds[i])
-            if opts:
-                for i in ids.tolist():
-                    ep = self.task.sample(rngs[i], self.setup, opts, eng.level)
-                    eng.install(ep, rngs[i], i)
-            else:
-                eng.install_batch(ids, rngs)
+            eps = ([self.task.sample(rngs[i], self.setup, opts, eng.level)
+                    for i in ids.tolist()] if opts else None)
         except Exception:
-            self._rngs, eng.state, eng.params, eng.obs = snapshot
+            for i, st in saved.items():
+                rngs[i].bit_generator.state = st
             raise
         self._rngs = rngs
+        if eps is None:
+            eng.install_batch(ids, rngs)
+        else:
+            for i, ep in zip(ids.tolist(), eps, strict=True):
+                eng.install(ep, rngs[i], i)
         if seed is not None:
             super().reset(seed=seeds[0])
         self._started = True

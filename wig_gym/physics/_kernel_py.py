@@ -1906,6 +1906,59 @@ def step_height(P, S, NZ, HI, TG, TAB, O, a0, a1):
     return 0
 
 
+
+HEIGHT_INFO_KEYS = ('t_s', 'downrange_m', 'height_m', 'target_height_m', 'height_error_m', 'clearance_m', 'speed_mps', 'flight_path_deg', 'pitch_deg', 'alpha_deg', 'pitch_rate_dps', 'vertical_speed_mps', 'throttle', 'elevator_deg', 'gust_w_mps', 'gust_u_mps', 'surface_contact', 'stalled', 'envelope_exceeded', 'success', 'in_band_s')
+
+
+def info_height(P, S):
+    t1 = P[21]
+    t2 = S[4]
+    t3 = P[0]
+    t4 = t2 * t3
+    t5 = S[11]
+    t6 = S[1]
+    t7 = S[2]
+    t8 = S[10]
+    t9 = t8 / 10.0
+    t10 = S[5]
+    t11 = P[20]
+    t12 = t10 * t11
+    t13 = t4 * t1
+    t14 = t5 * t1
+    t15 = t4 - t5
+    t16 = t15 * t1
+    t17 = S[30]
+    t18 = t17 * t1
+    t19 = S[0]
+    t20 = P[18]
+    t21 = t19 * t20
+    t22 = t6 * 57.29577951308232
+    t23 = t7 * 57.29577951308232
+    t24 = t7 - t6
+    t25 = t24 * 57.29577951308232
+    t26 = S[3]
+    t27 = P[23]
+    t28 = t26 * t27
+    t29 = S[31]
+    t30 = t29 * t1
+    t31 = S[6]
+    t32 = S[7]
+    t33 = t32 * 57.29577951308232
+    t34 = S[21]
+    t35 = S[22]
+    t36 = S[26]
+    t37 = t36 > 0.5
+    t38 = S[27]
+    t39 = t38 > 0.5
+    t40 = S[28]
+    t41 = t40 > 0.5
+    t42 = S[29]
+    t43 = t42 > 0.5
+    t44 = S[32]
+    t45 = t44 * 0.1
+    return (t9, t12, t13, t14, t16, t18, t21, t22, t23, t25, t28, t30, t31, t33, t34, t35, t37, t39, t41, t43, t45,)
+
+
 FLARE_STATE = ('v', 'gamma', 'theta', 'q', 'z', 'x', 'throttle', 'elevator', 'action0', 'action1', 't', 'h_ref', 'turb_s0', 'turb_s1', 'turb_s2', 'turb_s3', 'noise_row', 'hist_pos', 'alpha_gust_wing', 'alpha_gust_tail', 'u_gust', 'gust_w_mps', 'gust_u_mps', 'reward', 'terminated', 'truncated', 'contact', 'stalled', 'outside', 'success', 'clearance', 'vertical_speed', 'captured', 'capture_sink_mps', 'left_band')
 FLARE_PARAMS = ('mu', 'kq', 'cl0', 't_max', 't_slope', 'v_ref', 'cl_de', 'cm_de', 'cl_tail', 'cm_tail', 'a_stall', 'stall_w', 'stall_w2', 'stall_inv_w2', 'd_stall', 'cmq', 'tab_n', 'dt_tau', 'v_n', 'inv_vn', 's_n', 'chord', 'inv_tn', 'deg_tn', 'vs_c', 'elevator_limit', 'inv_lim', 'te_c', 'nose_c', 'h_max', 'v_lo', 'v_hi', 'episode_steps', 'seg_steps', 'last_seg', 'tail_nd', 'lag_m', 'lag_f', 'lag_1f', 'hist_len', 'turb_on', 'p00', 'p01', 'p10', 'p11', 'p20', 'p21', 'p22', 'p33', 'f00', 'f10', 'f11', 'f20', 'f21', 'f22', 'f33', 'cu3', 'cp00', 'cp10', 'cp11', 'cp20', 'cp21', 'cp22', 'cp33', 'gust_kt', 'gust_kc', 'gust_amp_v', 'gust_amp_h', 'gust_x0', 'gust_inv_l', 'band_c', 'max_sink_mps', 'inv_max_sink')
 FLARE_CHECKS = ('state v must be finite', 'state gamma must be finite', 'state theta must be finite', 'state q must be finite', 'state z must be finite', 'state x must be finite', 'state v (speed) must be > 0', 'the step from this state diverged (non-finite result)')
@@ -3036,6 +3089,62 @@ def step_flare(P, S, NZ, HI, TG, TAB, O, a0, a1):
     return 0
 
 
+
+FLARE_INFO_KEYS = ('t_s', 'downrange_m', 'height_m', 'target_height_m', 'height_error_m', 'clearance_m', 'speed_mps', 'flight_path_deg', 'pitch_deg', 'alpha_deg', 'pitch_rate_dps', 'vertical_speed_mps', 'throttle', 'elevator_deg', 'gust_w_mps', 'gust_u_mps', 'surface_contact', 'stalled', 'envelope_exceeded', 'success', 'captured', 'capture_sink_mps', 'left_band')
+
+
+def info_flare(P, S):
+    t1 = P[21]
+    t2 = S[4]
+    t3 = P[0]
+    t4 = t2 * t3
+    t5 = S[11]
+    t6 = S[1]
+    t7 = S[2]
+    t8 = S[10]
+    t9 = t8 / 10.0
+    t10 = S[5]
+    t11 = P[20]
+    t12 = t10 * t11
+    t13 = t4 * t1
+    t14 = t5 * t1
+    t15 = t4 - t5
+    t16 = t15 * t1
+    t17 = S[30]
+    t18 = t17 * t1
+    t19 = S[0]
+    t20 = P[18]
+    t21 = t19 * t20
+    t22 = t6 * 57.29577951308232
+    t23 = t7 * 57.29577951308232
+    t24 = t7 - t6
+    t25 = t24 * 57.29577951308232
+    t26 = S[3]
+    t27 = P[23]
+    t28 = t26 * t27
+    t29 = S[31]
+    t30 = t29 * t1
+    t31 = S[6]
+    t32 = S[7]
+    t33 = t32 * 57.29577951308232
+    t34 = S[21]
+    t35 = S[22]
+    t36 = S[26]
+    t37 = t36 > 0.5
+    t38 = S[27]
+    t39 = t38 > 0.5
+    t40 = S[28]
+    t41 = t40 > 0.5
+    t42 = S[29]
+    t43 = t42 > 0.5
+    t44 = S[32]
+    t45 = t44 > 0.5
+    t46 = S[33]
+    t47 = S[34]
+    t48 = t47 > 0.5
+    return (t9, t12, t13, t14, t16, t18, t21, t22, t23, t25, t28, t30, t31, t33, t34, t35, t37, t39, t41, t43, t45, t46, t48,)
+
+
 THRUST_ALTITUDE_STATE = ('v', 'gamma', 'theta', 'q', 'z', 'x', 'throttle', 'elevator', 'action0', 'action1', 't', 'h_ref', 'turb_s0', 'turb_s1', 'turb_s2', 'turb_s3', 'noise_row', 'hist_pos', 'alpha_gust_wing', 'alpha_gust_tail', 'u_gust', 'gust_w_mps', 'gust_u_mps', 'reward', 'terminated', 'truncated', 'contact', 'stalled', 'outside', 'success', 'clearance', 'vertical_speed', 'missed_settle')
 THRUST_ALTITUDE_PARAMS = ('mu', 'kq', 'cl0', 't_max', 't_slope', 'v_ref', 'cl_de', 'cm_de', 'cl_tail', 'cm_tail', 'a_stall', 'stall_w', 'stall_w2', 'stall_inv_w2', 'd_stall', 'cmq', 'tab_n', 'dt_tau', 'v_n', 'inv_vn', 's_n', 'chord', 'inv_tn', 'deg_tn', 'vs_c', 'elevator_limit', 'inv_lim', 'te_c', 'nose_c', 'h_max', 'v_lo', 'v_hi', 'episode_steps', 'seg_steps', 'last_seg', 'tail_nd', 'lag_m', 'lag_f', 'lag_1f', 'hist_len', 'turb_on', 'p00', 'p01', 'p10', 'p11', 'p20', 'p21', 'p22', 'p33', 'f00', 'f10', 'f11', 'f20', 'f21', 'f22', 'f33', 'cu3', 'cp00', 'cp10', 'cp11', 'cp20', 'cp21', 'cp22', 'cp33', 'gust_kt', 'gust_kc', 'gust_amp_v', 'gust_amp_h', 'gust_x0', 'gust_inv_l', 'band_c', 'window_steps')
 THRUST_ALTITUDE_CHECKS = ('state v must be finite', 'state gamma must be finite', 'state theta must be finite', 'state q must be finite', 'state z must be finite', 'state x must be finite', 'state v (speed) must be > 0', 'the step from this state diverged (non-finite result)')
@@ -4135,6 +4244,59 @@ def step_thrust_altitude(P, S, NZ, HI, TG, TAB, O, a0, a1):
     o = -OBS_LIMIT if -OBS_LIMIT > o else o
     O[9] = OBS_LIMIT if OBS_LIMIT < o else o
     return 0
+
+
+
+THRUST_ALTITUDE_INFO_KEYS = ('t_s', 'downrange_m', 'height_m', 'target_height_m', 'height_error_m', 'clearance_m', 'speed_mps', 'flight_path_deg', 'pitch_deg', 'alpha_deg', 'pitch_rate_dps', 'vertical_speed_mps', 'throttle', 'elevator_deg', 'gust_w_mps', 'gust_u_mps', 'surface_contact', 'stalled', 'envelope_exceeded', 'success', 'missed_settle')
+
+
+def info_thrust_altitude(P, S):
+    t1 = P[21]
+    t2 = S[4]
+    t3 = P[0]
+    t4 = t2 * t3
+    t5 = S[11]
+    t6 = S[1]
+    t7 = S[2]
+    t8 = S[10]
+    t9 = t8 / 10.0
+    t10 = S[5]
+    t11 = P[20]
+    t12 = t10 * t11
+    t13 = t4 * t1
+    t14 = t5 * t1
+    t15 = t4 - t5
+    t16 = t15 * t1
+    t17 = S[30]
+    t18 = t17 * t1
+    t19 = S[0]
+    t20 = P[18]
+    t21 = t19 * t20
+    t22 = t6 * 57.29577951308232
+    t23 = t7 * 57.29577951308232
+    t24 = t7 - t6
+    t25 = t24 * 57.29577951308232
+    t26 = S[3]
+    t27 = P[23]
+    t28 = t26 * t27
+    t29 = S[31]
+    t30 = t29 * t1
+    t31 = S[6]
+    t32 = S[7]
+    t33 = t32 * 57.29577951308232
+    t34 = S[21]
+    t35 = S[22]
+    t36 = S[26]
+    t37 = t36 > 0.5
+    t38 = S[27]
+    t39 = t38 > 0.5
+    t40 = S[28]
+    t41 = t40 > 0.5
+    t42 = S[29]
+    t43 = t42 > 0.5
+    t44 = S[32]
+    t45 = t44 > 0.5
+    return (t9, t12, t13, t14, t16, t18, t21, t22, t23, t25, t28, t30, t31, t33, t34, t35, t37, t39, t41, t43, t45,)
 
 
 

@@ -331,10 +331,10 @@ class Model:
         """Advance one state (6 floats) by ``substeps`` RK4 steps; the same arithmetic
         as :meth:`step_batch`, so the results are bit-identical."""
         if STEP_BACKEND == "c":
-            y = np.array(state, dtype=np.float64).reshape(N_STATE, 1)
-            u = np.array(control, dtype=np.float64)
-            g = np.array(gust, dtype=np.float64)
-            return tuple(self.step_rows(y, u[0:1], u[1:2], g[0:1], g[1:2], g[2:3], dt,
+            y = _rows("state", _one(state), N_STATE)
+            u = _rows("control", _one(control), N_CONTROL)
+            g = _rows("gust", _one(gust), N_GUST)
+            return tuple(self.step_rows(y, u[0], u[1], g[0], g[1], g[2], dt,
                                         substeps)[:, 0].tolist())
         return self.step_scalar_python(state, control, dt, gust, substeps)
 
@@ -346,12 +346,10 @@ class Model:
     def step_scalar_python(self, state, control, dt: float, gust=(0.0, 0.0, 0.0),
                            substeps: int = 1) -> tuple[float, ...]:
         """:meth:`step_scalar` in the generated straight-line Python (no compiler)."""
-        y = [float(x) for x in state]
-        thr, de = (float(x) for x in control)
-        agw, agt, ug = (float(x) for x in gust)
+        y = _rows("state", _one(state), N_STATE)[:, 0].tolist()
+        thr, de = _rows("control", _one(control), N_CONTROL)[:, 0].tolist()
+        agw, agt, ug = _rows("gust", _one(gust), N_GUST)[:, 0].tolist()
         dt, substeps = _dt_substeps(dt, substeps)
-        if len(y) != N_STATE:
-            raise ValueError(f"state must be 6 numbers, got {len(y)}")
         for _ in range(substeps):
             code = _kernel_py.run(_kernel_py.rk4, self._klist, self.tables.rows, y, thr, de,
                                   agw, agt, ug, dt)
@@ -395,6 +393,17 @@ class Checks:
         bad = self.first()
         if bad is not None:
             raise ValueError(f"{what} {bad[0]}: {bad[1]}")
+
+
+def _one(value: Any) -> np.ndarray:
+    """One row of real numbers (``ValueError`` for anything else)."""
+    try:
+        a = np.asarray(value)
+        if a.dtype.kind not in "biuf":
+            raise TypeError
+        return a.astype(np.float64).reshape(1, -1)
+    except (TypeError, ValueError):
+        raise ValueError(f"expected real numbers, got {value!r}") from None
 
 
 def _rows(name: str, value: Any, width: int) -> np.ndarray:
