@@ -80,6 +80,23 @@ def trace_step(task) -> Tracer:
     return tr
 
 
+INIT_ARGS = ("y0", "y1", "y2", "y3", "y4", "y5", "thr", "de")
+
+
+def trace_initial(task) -> Tracer:
+    tr = Tracer()
+    B = tr.backend()
+    sl, pl = layouts(task)
+    P = Struct(tr, "P", pl.names)
+    S = Struct(tr, "S", sl.names)
+    bufs = (Buffer(tr, "NZ"), Buffer(tr, "HI"), Buffer(tr, "TG"))
+    a = [tr.arg(n) for n in INIT_ARGS]
+    obs = transition.initial(B, P, S, bufs, task, tuple(a[:6]), a[6], a[7])
+    for k, x in enumerate(obs):
+        tr.ops.append(Op("obs", None, (k, x)))
+    return tr
+
+
 def trace_info(task) -> tuple[Tracer, tuple[str, ...], tuple[object, ...]]:
     tr = Tracer()
     B = tr.backend()
@@ -115,6 +132,10 @@ def generate() -> tuple[str, str]:
         py += ["", f"{name.upper()}_STATE = {sl.names!r}", f"{name.upper()}_PARAMS = {pl.names!r}",
                f"{name.upper()}_CHECKS = {tuple(tr.checks)!r}", "", ""]
         py.append(_py_function(f"step_{name}", args, emit_py(tr.ops, arrays, OOB)))
+        itr = trace_initial(task)
+        py.append(_py_function(f"initial_{name}", "P, S, NZ, HI, TG, O, " + ", ".join(INIT_ARGS),
+                               emit_py(itr.ops, arrays, OOB)))
+        c_kernels.append(_c_initial(name, itr))
         itr, keys, vals = trace_info(task)
         body = emit_py(itr.ops, {"P": "P", "S": "S"}, OOB)
         ret = ", ".join(f"t{v.id}" for v in vals)
@@ -174,6 +195,23 @@ def _c_step(name: str, task, tr: Tracer, ns: int, np_: int) -> str:
         "  }\n  return 0;\n}\n")
 
 
+def _c_initial(name: str, tr: Tracer) -> str:
+    body = emit_c(tr.ops, {"P": "P", "S": "S", "NZ": "NZ", "HI": "HI", "TG": "TG"},
+                  "*err_env = i; return code;")
+    args = "".join(f"    double {a} = IN[j * {len(INIT_ARGS)} + {k}];\n"
+                   for k, a in enumerate(INIT_ARGS))
+    return (
+        f"static int initial_{name}_kernel(const double *P, double *S, const double *NZ,\n"
+        "    double *HI, const double *TG, const double *IN, float *OBS, long N, long ROWS_NZ,\n"
+        "    long ROWS_HI, long ROWS_TG, const long *ids, long m, long *err_env) {\n"
+        "  int code = 0;\n"
+        "  for (long j = 0; j < m; j++) {\n"
+        "    long i = ids ? ids[j] : j;\n"
+        f"{args}"
+        + textwrap.indent("\n".join(body), "    ") + "\n"
+        "  }\n  return 0;\n}\n")
+
+
 def _c_module(kernels: list[str], meta: list[tuple[str, int]]) -> str:
     wrappers = []
     methods = ['  {"rk4_rows", py_rk4_rows, METH_VARARGS, "rk4_rows(K, TAB, Y, thr, de, agw, '
@@ -181,8 +219,11 @@ def _c_module(kernels: list[str], meta: list[tuple[str, int]]) -> str:
     for name, _adim in meta:
         u = name.upper()
         wrappers.append(STEP_WRAPPER.replace("NAME", name).replace("UPPER", u))
+        wrappers.append(INITIAL_WRAPPER.replace("NAME", name).replace("UPPER", u))
         methods.append(f'  {{"step_{name}", py_step_{name}, METH_VARARGS, "step_{name}(P, S, '
                        f'NZ, HI, TG, TAB, A, OBS, ids) -> (code, env)"}},')
+        methods.append(f'  {{"initial_{name}", py_initial_{name}, METH_VARARGS, "initial_{name}'
+                       f'(P, S, NZ, HI, TG, IN, OBS, ids) -> (code, env)"}},')
     return (f"/* {HEADER} */\n" + C_PRELUDE + "\n".join(kernels) + RK4_WRAPPER
             + "\n".join(wrappers) + "static PyMethodDef methods[] = {\n" + "\n".join(methods)
             + "\n  {NULL, NULL, 0, NULL}\n};\n" + C_MODULE)
@@ -202,6 +243,7 @@ C_PRELUDE = f"""
 #define NOBS {len(C.OBS_NAMES)}
 #define OBS_LIMIT {float(C.OBS_LIMIT).hex()}
 #define OOB {OOB}
+#define INIT_NIN {len(INIT_ARGS)}
 
 /* CPython's float floor division (float_floor_div), for bit-identical results. */
 static double wig_floordiv(double vx, double wx) {{
@@ -352,6 +394,75 @@ static PyObject *py_step_NAME(PyObject *self, PyObject *args) {
 done:
   if (have_ids) PyBuffer_Release(&ib);
   for (int k = 0; k < 8; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  return res;
+}
+
+"""
+
+INITIAL_WRAPPER = """
+static PyObject *py_initial_NAME(PyObject *self, PyObject *args) {
+  PyObject *o[8];
+  if (!PyArg_ParseTuple(args, "OOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
+                        &o[7])) return NULL;
+  static const char *names[7] = {"P", "S", "NZ", "HI", "TG", "IN", "OBS"};
+  Py_buffer b[7], ib;
+  int have[7] = {0}, have_ids = 0;
+  long *ids = NULL;
+  PyObject *res = NULL;
+  Py_ssize_t n = 0, m = 0;
+  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  if (b[1].len == 0 || b[1].len % (UPPER_NS * 8)) {
+    PyErr_SetString(PyExc_ValueError, "S must be (NS, N) float64 with N >= 1");
+    goto done;
+  }
+  n = b[1].len / (UPPER_NS * 8);
+  if (get_buffer(o[0], &b[0], UPPER_NP * n, 0, "d", 8, "P") < 0) goto done;
+  have[0] = 1;
+  for (int k = 2; k < 5; k++) {
+    if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
+    have[k] = 1;
+    if (b[k].len == 0 || b[k].len % (n * 8)) {
+      PyErr_Format(PyExc_ValueError, "%s must be (rows, N) float64", names[k]);
+      goto done;
+    }
+  }
+  m = n;
+  if (o[7] != Py_None) {
+    if (PyObject_GetBuffer(o[7], &ib, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
+    have_ids = 1;
+    if (ib.itemsize != sizeof(long) || ib.format == NULL
+        || (strcmp(ib.format, "l") != 0 && strcmp(ib.format, "q") != 0)) {
+      PyErr_SetString(PyExc_ValueError, "ids must be a C-contiguous int64 array");
+      goto done;
+    }
+    ids = (long *)ib.buf;
+    m = ib.len / (Py_ssize_t)sizeof(long);
+    for (Py_ssize_t j = 0; j < m; j++) {
+      if (ids[j] < 0 || ids[j] >= n) {
+        PyErr_Format(PyExc_ValueError, "ids[%zd] = %ld outside [0, %zd)", j, ids[j], n);
+        goto done;
+      }
+    }
+  }
+  if (get_buffer(o[5], &b[5], INIT_NIN * m, 0, "d", 8, "IN") < 0) goto done;
+  have[5] = 1;
+  if (get_buffer(o[6], &b[6], NOBS * n, 1, "f", 4, "OBS") < 0) goto done;
+  have[6] = 1;
+  {
+    long env = -1;
+    int code;
+    Py_BEGIN_ALLOW_THREADS
+    code = initial_NAME_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
+                               b[6].buf, (long)n, (long)(b[2].len / 8 / n),
+                               (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids,
+                               (long)m, &env);
+    Py_END_ALLOW_THREADS
+    res = Py_BuildValue("(il)", code, env);
+  }
+done:
+  if (have_ids) PyBuffer_Release(&ib);
+  for (int k = 0; k < 7; k++) if (have[k]) PyBuffer_Release(&b[k]);
   return res;
 }
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from wig_gym.physics import VehicleParams, get_model
 from wig_gym.physics import dynamics as _dyn
-from wig_gym.physics.backend import FLOAT, NUMPY
+from wig_gym.physics.backend import NUMPY
 from wig_gym.physics.dynamics import Checks
 from wig_gym.physics.gusts import GustEvent, GustParameters, gust_parameters, tail_lag
 from wig_gym.physics.turbulence import turbulence_coefficients
@@ -78,6 +78,8 @@ class Engine:
         self.actions = np.zeros((task.action_dim,) if num_envs is None
                                 else (num_envs, task.action_dim))
         self.o_list = [0.0] * len(C.OBS_NAMES)
+        self._ep_cache: dict[Any, tuple[np.ndarray, np.ndarray]] = {}
+        self._plist: list[float] = []
         self.build()
 
     def build(self) -> None:
@@ -90,6 +92,8 @@ class Engine:
                                    f"the env's: run `python tools/gen_kernel.py`")
         self.checks = getattr(_kernel_py, f"{u}_CHECKS")
         self.info_keys = getattr(_kernel_py, f"{u}_INFO_KEYS")
+        self.initial_c = getattr(_kernel, f"initial_{name}") if self.compiled else None
+        self.initial_py = getattr(_kernel_py, f"initial_{name}")
         self.info_py = getattr(_kernel_py, f"info_{name}")
         self.kernel_c = getattr(_kernel, f"step_{name}") if self.compiled else None
         self.kernel_py = getattr(_kernel_py, f"step_{name}")
@@ -97,7 +101,8 @@ class Engine:
 
     def __getstate__(self) -> dict[str, Any]:
         d = self.__dict__.copy()
-        for k in ("kernel_c", "kernel_py", "tables", "checks", "info_keys", "info_py"):
+        for k in ("kernel_c", "kernel_py", "tables", "checks", "info_keys", "info_py",
+                  "initial_c", "initial_py"):
             d.pop(k, None)
         return d
 
@@ -126,33 +131,64 @@ class Engine:
         return vals
 
     # -- episodes ------------------------------------------------------------------------
+    def _episode_params(self, level: str, gust: GustEvent | None
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """``(field indices, values)`` of the per-episode parameters (cached)."""
+        key = (level, gust)
+        hit = self._ep_cache.get(key)
+        if hit is None:
+            vals = episode_values(self.params_obj, level, gust)
+            idx = np.array([self.param_layout.index[k] for k in vals])
+            hit = self._ep_cache[key] = (idx, np.array(list(vals.values())))
+        return hit
+
     def install(self, ep: Episode, rng: np.random.Generator, col: int | None = None) -> None:
         """Start the episode ``ep`` (drawn by :meth:`Task.sample` from ``rng``) in the one
         env (``col=None``) or in env ``col`` of the batch; draws its first noise block."""
-        st = self.state
-        self.params.set(episode_values(self.params_obj, ep.gust_level, ep.gust), col)
+        st, P = self.state, self.params
+        idx, vals = self._episode_params(ep.gust_level, ep.gust)
         noise = st.noise if col is None else st.noise[col]
-        if ep.gust_level != "none":
-            if isinstance(noise, list):
-                noise[:] = rng.standard_normal(_NB * 4).tolist()
-            else:
-                rng.standard_normal(out=noise)
-        else:
-            noise[:] = [0.0] * len(noise) if isinstance(noise, list) else 0.0
-        if col is None:
+        turb = ep.gust_level != "none"
+        if isinstance(P.p, list):  # the pure-Python single env: lists
+            for k, x in zip(idx.tolist(), vals.tolist(), strict=True):
+                P.p[k] = x
+            noise[:] = rng.standard_normal(_NB * 4).tolist() if turb else [0.0] * len(noise)
             st.targets[:] = list(ep.targets_c)
+            self.initial_py(P.p, st.s, st.noise, st.hist, st.targets, self.o_list, *ep.state,
+                            *ep.control)
+            self.obs[:] = self.o_list
+            return
+        if col is None:
+            P.p[idx] = vals
+            st.targets[:] = ep.targets_c
+            self._plist = P.p.tolist()  # for info(); P changes only here
         else:
+            P.p[idx, col] = vals
             st.targets[col] = ep.targets_c
-        if col is None and not isinstance(self.params.p, list):
-            self._plist = self.params.p.tolist()  # for info(); P changes only here
-        o = transition.initial(FLOAT, self.params.view(col), st.view(col), st.buffers(col),
-                               self.task, self.hist_len, ep.state, *ep.control)
+        if turb:
+            rng.standard_normal(out=noise)
+        else:
+            noise[:] = 0.0
+        self._initial(np.array([*ep.state, *ep.control]),
+                      None if col is None else np.array([col]))
+
+    def _initial(self, inputs: np.ndarray, ids: np.ndarray | None) -> None:
+        """The episode's start in the envs ``ids`` (all, or the one env): ``inputs`` rows
+        ``(v, gamma, theta, q, z, x, throttle, elevator)``, one per env."""
+        st, P = self.state, self.params
+        if self.compiled:
+            code, env = self.initial_c(P.p, st.s, st.noise, st.hist, st.targets,
+                                       np.ascontiguousarray(inputs), self.obs, ids)
+            if code:  # pragma: no cover - the inputs are checked episodes
+                self._fail(code, env)
+            return
+        cols = ids
+        x = inputs.reshape(-1, 8).T
+        o = transition.initial(NUMPY, P.view(cols), st.view(cols), st.buffers(cols),
+                               self.task, tuple(x[:6]), x[6], x[7])
         a = np.array(o, dtype=np.float32)
         np.clip(a, -C.OBS_LIMIT, C.OBS_LIMIT, out=a)
-        if col is None:
-            self.obs[:] = a
-        else:
-            self.obs[col] = a
+        self.obs[slice(None) if ids is None else ids] = a.T
 
     def install_batch(self, ids: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
         """Start new episodes without options in envs ``ids`` (the vector env's resets):
@@ -175,13 +211,11 @@ class Engine:
         v, th, thr, de = ph.trim_batch(h0, gamma, check=False)
         zero = np.zeros(len(ids))
         st.targets[ids] = np.stack(targets, axis=1)
-        self.params.set(episode_values(self.params_obj, self.level, None), ids)
-        o = transition.initial(NUMPY, self.params.view(ids), st.view(ids), st.buffers(ids),
-                               task, self.hist_len, (v, gamma * np.ones_like(v), th, zero,
-                                                     h0 / ph.mu, zero), thr, de)
-        a = np.array(o, dtype=np.float32)
-        np.clip(a, -C.OBS_LIMIT, C.OBS_LIMIT, out=a)
-        self.obs[ids] = a.T
+        idx, vals = self._episode_params(self.level, None)
+        self.params.p[np.ix_(idx, ids)] = vals[:, None]
+        inputs = np.stack((v, gamma * np.ones_like(v), th, zero, h0 / ph.mu, zero, thr, de),
+                          axis=1)
+        self._initial(inputs, np.ascontiguousarray(ids, dtype=np.int64))
 
     def refill(self, rngs: Sequence[np.random.Generator] | np.random.Generator,
                ids: np.ndarray | None = None) -> None:

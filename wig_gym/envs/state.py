@@ -190,6 +190,17 @@ class BufferView:
     def set(self, i: Any, value: Any) -> None:
         self.data[self._where(i)] = value
 
+    def fill(self, value: Any) -> None:
+        """Every row of each env's buffer set to its ``value``."""
+        if not isinstance(self.data, np.ndarray):
+            self.data[:] = [value] * len(self.data)
+        elif self.data.ndim == 1:
+            self.data[:] = value
+        elif self.cols is None:
+            self.data[:] = np.asarray(value)[:, None]
+        else:
+            self.data[self.cols] = np.asarray(value)[:, None]
+
 
 class EnvState:
     """The per-env state: scalar fields (:data:`STATE_FIELDS` + the task's memory) and

@@ -157,7 +157,7 @@ def step(B: Backend, P: Any, S: Any, buffers: tuple[Any, Any, Any], task: Task, 
 
 
 def initial(B: Backend, P: Any, S: Any, buffers: tuple[Any, Any, Any], task: Task,
-            hist_rows: int, y: tuple[Any, ...], thr: Any, de: Any) -> tuple[Any, ...]:
+            y: tuple[Any, ...], thr: Any, de: Any) -> tuple[Any, ...]:
     """Install an episode (state ``y``, controls ``thr``, ``de``) in ``S``: the targets
     and the first noise block are already in the buffers, the episode's turbulence and
     gust in ``P``. Returns the observation at reset (:func:`evaluate`)."""
@@ -175,8 +175,7 @@ def initial(B: Backend, P: Any, S: Any, buffers: tuple[Any, Any, Any], task: Tas
                                        noise.get(3))
     S.turb_s0, S.turb_s1, S.turb_s2, S.turb_s3 = s0, s1, s2, s3
     S.noise_row = 1.0
-    for j in range(hist_rows):
-        hist.set(j, w)
+    hist.fill(w)
     S.hist_pos = 0.0
     wt = P.lag_1f * w + P.lag_f * w
     dw, dwt, du = discrete_gust(B, P, y[5], P.tail_nd)

@@ -13,6 +13,7 @@
 #define NOBS 10
 #define OBS_LIMIT 0x1.4000000000000p+4
 #define OOB 999
+#define INIT_NIN 8
 
 /* CPython's float floor division (float_floor_div), for bit-identical results. */
 static double wig_floordiv(double vx, double wx) {
@@ -822,6 +823,230 @@ static int rk4_kernel(const double *K, const double *TAB, double *Y, long N,
       Y[4 * N + i] = t731;
       Y[5 * N + i] = t738;
     }
+  }
+  return 0;
+}
+
+static int initial_height_kernel(const double *P, double *S, const double *NZ,
+    double *HI, const double *TG, const double *IN, float *OBS, long N, long ROWS_NZ,
+    long ROWS_HI, long ROWS_TG, const long *ids, long m, long *err_env) {
+  int code = 0;
+  for (long j = 0; j < m; j++) {
+    long i = ids ? ids[j] : j;
+    double y0 = IN[j * 8 + 0];
+    double y1 = IN[j * 8 + 1];
+    double y2 = IN[j * 8 + 2];
+    double y3 = IN[j * 8 + 3];
+    double y4 = IN[j * 8 + 4];
+    double y5 = IN[j * 8 + 5];
+    double thr = IN[j * 8 + 6];
+    double de = IN[j * 8 + 7];
+    double t1 = y0;
+    double t2 = y1;
+    double t3 = y2;
+    double t4 = y3;
+    double t5 = y4;
+    double t6 = y5;
+    double t7 = thr;
+    double t8 = de;
+    S[0 * N + i] = t1;
+    S[1 * N + i] = t2;
+    S[2 * N + i] = t3;
+    S[3 * N + i] = t4;
+    S[4 * N + i] = t5;
+    S[5 * N + i] = t6;
+    S[6 * N + i] = t7;
+    S[7 * N + i] = t8;
+    double t9 = 0x1.0000000000000p+1 * t7;
+    double t10 = t9 - 0x1.0000000000000p+0;
+    S[8 * N + i] = t10;
+    double t11 = P[25 * N + i];
+    double t12 = t8 / t11;
+    S[9 * N + i] = t12;
+    S[10 * N + i] = 0x0.0p+0;
+    long g1 = (long)0x0.0p+0;
+    if (!(g1 >= 0 && g1 < ROWS_TG && 0x0.0p+0 == (double)g1)) { code = OOB; *err_env = i; return code; }
+    double t13 = TG[i * ROWS_TG + g1];
+    S[11 * N + i] = t13;
+    S[32 * N + i] = 0x0.0p+0;
+    long g2 = (long)0x0.0p+0;
+    if (!(g2 >= 0 && g2 < ROWS_NZ && 0x0.0p+0 == (double)g2)) { code = OOB; *err_env = i; return code; }
+    double t14 = NZ[i * ROWS_NZ + g2];
+    long g3 = (long)0x1.0000000000000p+0;
+    if (!(g3 >= 0 && g3 < ROWS_NZ && 0x1.0000000000000p+0 == (double)g3)) { code = OOB; *err_env = i; return code; }
+    double t15 = NZ[i * ROWS_NZ + g3];
+    long g4 = (long)0x1.0000000000000p+1;
+    if (!(g4 >= 0 && g4 < ROWS_NZ && 0x1.0000000000000p+1 == (double)g4)) { code = OOB; *err_env = i; return code; }
+    double t16 = NZ[i * ROWS_NZ + g4];
+    long g5 = (long)0x1.8000000000000p+1;
+    if (!(g5 >= 0 && g5 < ROWS_NZ && 0x1.8000000000000p+1 == (double)g5)) { code = OOB; *err_env = i; return code; }
+    double t17 = NZ[i * ROWS_NZ + g5];
+    double t18 = P[57 * N + i];
+    double t19 = t18 * t14;
+    double t20 = P[58 * N + i];
+    double t21 = t20 * t14;
+    double t22 = P[59 * N + i];
+    double t23 = t22 * t15;
+    double t24 = t21 + t23;
+    double t25 = P[60 * N + i];
+    double t26 = t25 * t14;
+    double t27 = P[61 * N + i];
+    double t28 = t27 * t15;
+    double t29 = t26 + t28;
+    double t30 = P[62 * N + i];
+    double t31 = t30 * t16;
+    double t32 = t29 + t31;
+    double t33 = P[63 * N + i];
+    double t34 = t33 * t17;
+    double t35 = P[56 * N + i];
+    double t36 = t35 * t34;
+    S[12 * N + i] = t19;
+    S[13 * N + i] = t24;
+    S[14 * N + i] = t32;
+    S[15 * N + i] = t34;
+    S[16 * N + i] = 0x1.0000000000000p+0;
+    for (long r = 0; r < ROWS_HI; r++) HI[i * ROWS_HI + r] = t32;
+    S[17 * N + i] = 0x0.0p+0;
+    double t37 = P[38 * N + i];
+    double t38 = t37 * t32;
+    double t39 = P[37 * N + i];
+    double t40 = t39 * t32;
+    double t41 = t38 + t40;
+    double t42 = P[35 * N + i];
+    double t43 = P[68 * N + i];
+    double t44 = t6 - t43;
+    double t45 = P[69 * N + i];
+    double t46 = t44 * t45;
+    double t47 = P[64 * N + i];
+    double t48 = P[65 * N + i];
+    double t49 = t46 - 0x1.0000000000000p+0;
+    double t50 = fabs(t49);
+    double t51 = 0x1.0000000000000p+0 - t50;
+    double t52 = (0x0.0p+0 > t51) ? 0x0.0p+0 : t51;
+    double t53 = (0x0.0p+0 > t46) ? 0x0.0p+0 : t46;
+    double t54 = (0x1.0000000000000p+1 < t53) ? 0x1.0000000000000p+1 : t53;
+    double t55 = 0x1.921fb54442d18p+1 * t54;
+    double t56 = cos(t55);
+    double t57 = 0x1.0000000000000p+0 - t56;
+    double t58 = 0x1.0000000000000p-1 * t57;
+    double t59 = t47 * t52;
+    double t60 = t48 * t58;
+    double t61 = t59 + t60;
+    double t62 = t42 * t45;
+    double t63 = t46 - t62;
+    double t64 = t63 - 0x1.0000000000000p+0;
+    double t65 = fabs(t64);
+    double t66 = 0x1.0000000000000p+0 - t65;
+    double t67 = (0x0.0p+0 > t66) ? 0x0.0p+0 : t66;
+    double t68 = (0x0.0p+0 > t63) ? 0x0.0p+0 : t63;
+    double t69 = (0x1.0000000000000p+1 < t68) ? 0x1.0000000000000p+1 : t68;
+    double t70 = 0x1.921fb54442d18p+1 * t69;
+    double t71 = cos(t70);
+    double t72 = 0x1.0000000000000p+0 - t71;
+    double t73 = 0x1.0000000000000p-1 * t72;
+    double t74 = t47 * t67;
+    double t75 = t48 * t73;
+    double t76 = t74 + t75;
+    double t77 = P[66 * N + i];
+    double t78 = t77 * t61;
+    double t79 = t77 * t76;
+    double t80 = P[67 * N + i];
+    double t81 = t80 * t61;
+    double t82 = t32 + t78;
+    double t83 = t41 + t79;
+    double t84 = t36 + t81;
+    S[21 * N + i] = t82;
+    S[22 * N + i] = t84;
+    double t85 = P[18 * N + i];
+    double t86 = P[19 * N + i];
+    double t87 = t84 * t86;
+    double t88 = t1 + t87;
+    double t89 = (0x1.0624dd2f1a9fcp-10 > t88) ? 0x1.0624dd2f1a9fcp-10 : t88;
+    double t90 = t89 * t85;
+    double t91 = t82 / t90;
+    double t92 = t83 / t90;
+    S[18 * N + i] = t91;
+    S[19 * N + i] = t92;
+    S[20 * N + i] = t87;
+    double t93 = P[0 * N + i];
+    double t94 = t93 * t5;
+    double t95 = t94 - t13;
+    double t96 = P[27 * N + i];
+    double t97 = P[28 * N + i];
+    double t98 = sin(t3);
+    double t99 = t96 * t98;
+    double t100 = t94 - t99;
+    double t101 = t97 * t98;
+    double t102 = t94 + t101;
+    double t103 = (t102 < t100) ? t102 : t100;
+    double t104 = t3 - t2;
+    double t105 = P[5 * N + i];
+    double t106 = t1 - t105;
+    double t107 = t106 / t105;
+    double t108 = P[22 * N + i];
+    double t109 = t4 * t108;
+    double t110 = sin(t2);
+    double t111 = t1 * t110;
+    double t112 = P[24 * N + i];
+    double t113 = t111 * t112;
+    int b114 = t103 <= 0x0.0p+0;
+    double t115 = P[10 * N + i];
+    int b116 = t104 > t115;
+    double t117 = P[29 * N + i];
+    int b118 = t94 > t117;
+    double t119 = P[30 * N + i];
+    int b120 = t1 < t119;
+    int b121 = b118 | b120;
+    double t122 = P[31 * N + i];
+    int b123 = t1 > t122;
+    int b124 = b121 | b123;
+    double t125 = fabs(t2);
+    int b126 = t125 > 0x1.6666666666666p-2;
+    int b127 = b124 | b126;
+    double t128 = fabs(t3);
+    int b129 = t128 > 0x1.0000000000000p-1;
+    int b130 = b127 | b129;
+    double t131 = fabs(t109);
+    int b132 = t131 > 0x1.8000000000000p+0;
+    int b133 = b130 | b132;
+    int b134 = t104 < -0x1.999999999999ap-3;
+    int b135 = b133 | b134;
+    S[23 * N + i] = 0x0.0p+0;
+    S[24 * N + i] = 0;
+    S[25 * N + i] = 0;
+    S[29 * N + i] = 0;
+    S[26 * N + i] = b114;
+    S[27 * N + i] = b116;
+    S[28 * N + i] = b135;
+    S[30 * N + i] = t103;
+    S[31 * N + i] = t113;
+    double t136 = t1 + t87;
+    double t137 = t136 - t105;
+    double t138 = t137 / t105;
+    double t139 = t95 * 0x1.0000000000000p+1;
+    double t140 = t94 - 0x1.0000000000000p+0;
+    double t141 = t138 * 0x1.4000000000000p+3;
+    double t142 = t2 * 0x1.4000000000000p+3;
+    double t143 = t3 - 0x1.999999999999ap-5;
+    double t144 = t143 * 0x1.4000000000000p+3;
+    double t145 = t109 * 0x1.0000000000000p+1;
+    double t146 = t104 + t91;
+    double t147 = t146 - 0x1.47ae147ae147bp-4;
+    double t148 = t147 * 0x1.4000000000000p+3;
+    double t149 = t7 - 0x1.0000000000000p-1;
+    double t150 = t149 * 0x1.0000000000000p+1;
+    double t151 = P[26 * N + i];
+    double t152 = t8 * t151;
+    { double o = t139; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 0] = (float)o; }
+    { double o = t140; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 1] = (float)o; }
+    { double o = t141; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 2] = (float)o; }
+    { double o = t142; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 3] = (float)o; }
+    { double o = t144; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 4] = (float)o; }
+    { double o = t145; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 5] = (float)o; }
+    { double o = t148; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 6] = (float)o; }
+    { double o = t113; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 7] = (float)o; }
+    { double o = t150; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 8] = (float)o; }
+    { double o = t152; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 9] = (float)o; }
   }
   return 0;
 }
@@ -1896,6 +2121,232 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     { double o = t921; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 7] = (float)o; }
     { double o = t987; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 8] = (float)o; }
     { double o = t989; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 9] = (float)o; }
+  }
+  return 0;
+}
+
+static int initial_flare_kernel(const double *P, double *S, const double *NZ,
+    double *HI, const double *TG, const double *IN, float *OBS, long N, long ROWS_NZ,
+    long ROWS_HI, long ROWS_TG, const long *ids, long m, long *err_env) {
+  int code = 0;
+  for (long j = 0; j < m; j++) {
+    long i = ids ? ids[j] : j;
+    double y0 = IN[j * 8 + 0];
+    double y1 = IN[j * 8 + 1];
+    double y2 = IN[j * 8 + 2];
+    double y3 = IN[j * 8 + 3];
+    double y4 = IN[j * 8 + 4];
+    double y5 = IN[j * 8 + 5];
+    double thr = IN[j * 8 + 6];
+    double de = IN[j * 8 + 7];
+    double t1 = y0;
+    double t2 = y1;
+    double t3 = y2;
+    double t4 = y3;
+    double t5 = y4;
+    double t6 = y5;
+    double t7 = thr;
+    double t8 = de;
+    S[0 * N + i] = t1;
+    S[1 * N + i] = t2;
+    S[2 * N + i] = t3;
+    S[3 * N + i] = t4;
+    S[4 * N + i] = t5;
+    S[5 * N + i] = t6;
+    S[6 * N + i] = t7;
+    S[7 * N + i] = t8;
+    double t9 = 0x1.0000000000000p+1 * t7;
+    double t10 = t9 - 0x1.0000000000000p+0;
+    S[8 * N + i] = t10;
+    double t11 = P[25 * N + i];
+    double t12 = t8 / t11;
+    S[9 * N + i] = t12;
+    S[10 * N + i] = 0x0.0p+0;
+    long g1 = (long)0x0.0p+0;
+    if (!(g1 >= 0 && g1 < ROWS_TG && 0x0.0p+0 == (double)g1)) { code = OOB; *err_env = i; return code; }
+    double t13 = TG[i * ROWS_TG + g1];
+    S[11 * N + i] = t13;
+    S[32 * N + i] = 0x0.0p+0;
+    S[33 * N + i] = 0x0.0p+0;
+    S[34 * N + i] = 0x0.0p+0;
+    long g2 = (long)0x0.0p+0;
+    if (!(g2 >= 0 && g2 < ROWS_NZ && 0x0.0p+0 == (double)g2)) { code = OOB; *err_env = i; return code; }
+    double t14 = NZ[i * ROWS_NZ + g2];
+    long g3 = (long)0x1.0000000000000p+0;
+    if (!(g3 >= 0 && g3 < ROWS_NZ && 0x1.0000000000000p+0 == (double)g3)) { code = OOB; *err_env = i; return code; }
+    double t15 = NZ[i * ROWS_NZ + g3];
+    long g4 = (long)0x1.0000000000000p+1;
+    if (!(g4 >= 0 && g4 < ROWS_NZ && 0x1.0000000000000p+1 == (double)g4)) { code = OOB; *err_env = i; return code; }
+    double t16 = NZ[i * ROWS_NZ + g4];
+    long g5 = (long)0x1.8000000000000p+1;
+    if (!(g5 >= 0 && g5 < ROWS_NZ && 0x1.8000000000000p+1 == (double)g5)) { code = OOB; *err_env = i; return code; }
+    double t17 = NZ[i * ROWS_NZ + g5];
+    double t18 = P[57 * N + i];
+    double t19 = t18 * t14;
+    double t20 = P[58 * N + i];
+    double t21 = t20 * t14;
+    double t22 = P[59 * N + i];
+    double t23 = t22 * t15;
+    double t24 = t21 + t23;
+    double t25 = P[60 * N + i];
+    double t26 = t25 * t14;
+    double t27 = P[61 * N + i];
+    double t28 = t27 * t15;
+    double t29 = t26 + t28;
+    double t30 = P[62 * N + i];
+    double t31 = t30 * t16;
+    double t32 = t29 + t31;
+    double t33 = P[63 * N + i];
+    double t34 = t33 * t17;
+    double t35 = P[56 * N + i];
+    double t36 = t35 * t34;
+    S[12 * N + i] = t19;
+    S[13 * N + i] = t24;
+    S[14 * N + i] = t32;
+    S[15 * N + i] = t34;
+    S[16 * N + i] = 0x1.0000000000000p+0;
+    for (long r = 0; r < ROWS_HI; r++) HI[i * ROWS_HI + r] = t32;
+    S[17 * N + i] = 0x0.0p+0;
+    double t37 = P[38 * N + i];
+    double t38 = t37 * t32;
+    double t39 = P[37 * N + i];
+    double t40 = t39 * t32;
+    double t41 = t38 + t40;
+    double t42 = P[35 * N + i];
+    double t43 = P[68 * N + i];
+    double t44 = t6 - t43;
+    double t45 = P[69 * N + i];
+    double t46 = t44 * t45;
+    double t47 = P[64 * N + i];
+    double t48 = P[65 * N + i];
+    double t49 = t46 - 0x1.0000000000000p+0;
+    double t50 = fabs(t49);
+    double t51 = 0x1.0000000000000p+0 - t50;
+    double t52 = (0x0.0p+0 > t51) ? 0x0.0p+0 : t51;
+    double t53 = (0x0.0p+0 > t46) ? 0x0.0p+0 : t46;
+    double t54 = (0x1.0000000000000p+1 < t53) ? 0x1.0000000000000p+1 : t53;
+    double t55 = 0x1.921fb54442d18p+1 * t54;
+    double t56 = cos(t55);
+    double t57 = 0x1.0000000000000p+0 - t56;
+    double t58 = 0x1.0000000000000p-1 * t57;
+    double t59 = t47 * t52;
+    double t60 = t48 * t58;
+    double t61 = t59 + t60;
+    double t62 = t42 * t45;
+    double t63 = t46 - t62;
+    double t64 = t63 - 0x1.0000000000000p+0;
+    double t65 = fabs(t64);
+    double t66 = 0x1.0000000000000p+0 - t65;
+    double t67 = (0x0.0p+0 > t66) ? 0x0.0p+0 : t66;
+    double t68 = (0x0.0p+0 > t63) ? 0x0.0p+0 : t63;
+    double t69 = (0x1.0000000000000p+1 < t68) ? 0x1.0000000000000p+1 : t68;
+    double t70 = 0x1.921fb54442d18p+1 * t69;
+    double t71 = cos(t70);
+    double t72 = 0x1.0000000000000p+0 - t71;
+    double t73 = 0x1.0000000000000p-1 * t72;
+    double t74 = t47 * t67;
+    double t75 = t48 * t73;
+    double t76 = t74 + t75;
+    double t77 = P[66 * N + i];
+    double t78 = t77 * t61;
+    double t79 = t77 * t76;
+    double t80 = P[67 * N + i];
+    double t81 = t80 * t61;
+    double t82 = t32 + t78;
+    double t83 = t41 + t79;
+    double t84 = t36 + t81;
+    S[21 * N + i] = t82;
+    S[22 * N + i] = t84;
+    double t85 = P[18 * N + i];
+    double t86 = P[19 * N + i];
+    double t87 = t84 * t86;
+    double t88 = t1 + t87;
+    double t89 = (0x1.0624dd2f1a9fcp-10 > t88) ? 0x1.0624dd2f1a9fcp-10 : t88;
+    double t90 = t89 * t85;
+    double t91 = t82 / t90;
+    double t92 = t83 / t90;
+    S[18 * N + i] = t91;
+    S[19 * N + i] = t92;
+    S[20 * N + i] = t87;
+    double t93 = P[0 * N + i];
+    double t94 = t93 * t5;
+    double t95 = t94 - t13;
+    double t96 = P[27 * N + i];
+    double t97 = P[28 * N + i];
+    double t98 = sin(t3);
+    double t99 = t96 * t98;
+    double t100 = t94 - t99;
+    double t101 = t97 * t98;
+    double t102 = t94 + t101;
+    double t103 = (t102 < t100) ? t102 : t100;
+    double t104 = t3 - t2;
+    double t105 = P[5 * N + i];
+    double t106 = t1 - t105;
+    double t107 = t106 / t105;
+    double t108 = P[22 * N + i];
+    double t109 = t4 * t108;
+    double t110 = sin(t2);
+    double t111 = t1 * t110;
+    double t112 = P[24 * N + i];
+    double t113 = t111 * t112;
+    int b114 = t103 <= 0x0.0p+0;
+    double t115 = P[10 * N + i];
+    int b116 = t104 > t115;
+    double t117 = P[29 * N + i];
+    int b118 = t94 > t117;
+    double t119 = P[30 * N + i];
+    int b120 = t1 < t119;
+    int b121 = b118 | b120;
+    double t122 = P[31 * N + i];
+    int b123 = t1 > t122;
+    int b124 = b121 | b123;
+    double t125 = fabs(t2);
+    int b126 = t125 > 0x1.6666666666666p-2;
+    int b127 = b124 | b126;
+    double t128 = fabs(t3);
+    int b129 = t128 > 0x1.0000000000000p-1;
+    int b130 = b127 | b129;
+    double t131 = fabs(t109);
+    int b132 = t131 > 0x1.8000000000000p+0;
+    int b133 = b130 | b132;
+    int b134 = t104 < -0x1.999999999999ap-3;
+    int b135 = b133 | b134;
+    S[23 * N + i] = 0x0.0p+0;
+    S[24 * N + i] = 0;
+    S[25 * N + i] = 0;
+    S[29 * N + i] = 0;
+    S[26 * N + i] = b114;
+    S[27 * N + i] = b116;
+    S[28 * N + i] = b135;
+    S[30 * N + i] = t103;
+    S[31 * N + i] = t113;
+    double t136 = t1 + t87;
+    double t137 = t136 - t105;
+    double t138 = t137 / t105;
+    double t139 = t95 * 0x1.0000000000000p+1;
+    double t140 = t94 - 0x1.0000000000000p+0;
+    double t141 = t138 * 0x1.4000000000000p+3;
+    double t142 = t2 * 0x1.4000000000000p+3;
+    double t143 = t3 - 0x1.999999999999ap-5;
+    double t144 = t143 * 0x1.4000000000000p+3;
+    double t145 = t109 * 0x1.0000000000000p+1;
+    double t146 = t104 + t91;
+    double t147 = t146 - 0x1.47ae147ae147bp-4;
+    double t148 = t147 * 0x1.4000000000000p+3;
+    double t149 = t7 - 0x1.0000000000000p-1;
+    double t150 = t149 * 0x1.0000000000000p+1;
+    double t151 = P[26 * N + i];
+    double t152 = t8 * t151;
+    { double o = t139; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 0] = (float)o; }
+    { double o = t140; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 1] = (float)o; }
+    { double o = t141; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 2] = (float)o; }
+    { double o = t142; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 3] = (float)o; }
+    { double o = t144; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 4] = (float)o; }
+    { double o = t145; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 5] = (float)o; }
+    { double o = t148; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 6] = (float)o; }
+    { double o = t113; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 7] = (float)o; }
+    { double o = t150; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 8] = (float)o; }
+    { double o = t152; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 9] = (float)o; }
   }
   return 0;
 }
@@ -2990,6 +3441,230 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     { double o = t921; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 7] = (float)o; }
     { double o = t1005; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 8] = (float)o; }
     { double o = t1007; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 9] = (float)o; }
+  }
+  return 0;
+}
+
+static int initial_thrust_altitude_kernel(const double *P, double *S, const double *NZ,
+    double *HI, const double *TG, const double *IN, float *OBS, long N, long ROWS_NZ,
+    long ROWS_HI, long ROWS_TG, const long *ids, long m, long *err_env) {
+  int code = 0;
+  for (long j = 0; j < m; j++) {
+    long i = ids ? ids[j] : j;
+    double y0 = IN[j * 8 + 0];
+    double y1 = IN[j * 8 + 1];
+    double y2 = IN[j * 8 + 2];
+    double y3 = IN[j * 8 + 3];
+    double y4 = IN[j * 8 + 4];
+    double y5 = IN[j * 8 + 5];
+    double thr = IN[j * 8 + 6];
+    double de = IN[j * 8 + 7];
+    double t1 = y0;
+    double t2 = y1;
+    double t3 = y2;
+    double t4 = y3;
+    double t5 = y4;
+    double t6 = y5;
+    double t7 = thr;
+    double t8 = de;
+    S[0 * N + i] = t1;
+    S[1 * N + i] = t2;
+    S[2 * N + i] = t3;
+    S[3 * N + i] = t4;
+    S[4 * N + i] = t5;
+    S[5 * N + i] = t6;
+    S[6 * N + i] = t7;
+    S[7 * N + i] = t8;
+    double t9 = 0x1.0000000000000p+1 * t7;
+    double t10 = t9 - 0x1.0000000000000p+0;
+    S[8 * N + i] = t10;
+    double t11 = P[25 * N + i];
+    double t12 = t8 / t11;
+    S[9 * N + i] = t12;
+    S[10 * N + i] = 0x0.0p+0;
+    long g1 = (long)0x0.0p+0;
+    if (!(g1 >= 0 && g1 < ROWS_TG && 0x0.0p+0 == (double)g1)) { code = OOB; *err_env = i; return code; }
+    double t13 = TG[i * ROWS_TG + g1];
+    S[11 * N + i] = t13;
+    S[32 * N + i] = 0x0.0p+0;
+    long g2 = (long)0x0.0p+0;
+    if (!(g2 >= 0 && g2 < ROWS_NZ && 0x0.0p+0 == (double)g2)) { code = OOB; *err_env = i; return code; }
+    double t14 = NZ[i * ROWS_NZ + g2];
+    long g3 = (long)0x1.0000000000000p+0;
+    if (!(g3 >= 0 && g3 < ROWS_NZ && 0x1.0000000000000p+0 == (double)g3)) { code = OOB; *err_env = i; return code; }
+    double t15 = NZ[i * ROWS_NZ + g3];
+    long g4 = (long)0x1.0000000000000p+1;
+    if (!(g4 >= 0 && g4 < ROWS_NZ && 0x1.0000000000000p+1 == (double)g4)) { code = OOB; *err_env = i; return code; }
+    double t16 = NZ[i * ROWS_NZ + g4];
+    long g5 = (long)0x1.8000000000000p+1;
+    if (!(g5 >= 0 && g5 < ROWS_NZ && 0x1.8000000000000p+1 == (double)g5)) { code = OOB; *err_env = i; return code; }
+    double t17 = NZ[i * ROWS_NZ + g5];
+    double t18 = P[57 * N + i];
+    double t19 = t18 * t14;
+    double t20 = P[58 * N + i];
+    double t21 = t20 * t14;
+    double t22 = P[59 * N + i];
+    double t23 = t22 * t15;
+    double t24 = t21 + t23;
+    double t25 = P[60 * N + i];
+    double t26 = t25 * t14;
+    double t27 = P[61 * N + i];
+    double t28 = t27 * t15;
+    double t29 = t26 + t28;
+    double t30 = P[62 * N + i];
+    double t31 = t30 * t16;
+    double t32 = t29 + t31;
+    double t33 = P[63 * N + i];
+    double t34 = t33 * t17;
+    double t35 = P[56 * N + i];
+    double t36 = t35 * t34;
+    S[12 * N + i] = t19;
+    S[13 * N + i] = t24;
+    S[14 * N + i] = t32;
+    S[15 * N + i] = t34;
+    S[16 * N + i] = 0x1.0000000000000p+0;
+    for (long r = 0; r < ROWS_HI; r++) HI[i * ROWS_HI + r] = t32;
+    S[17 * N + i] = 0x0.0p+0;
+    double t37 = P[38 * N + i];
+    double t38 = t37 * t32;
+    double t39 = P[37 * N + i];
+    double t40 = t39 * t32;
+    double t41 = t38 + t40;
+    double t42 = P[35 * N + i];
+    double t43 = P[68 * N + i];
+    double t44 = t6 - t43;
+    double t45 = P[69 * N + i];
+    double t46 = t44 * t45;
+    double t47 = P[64 * N + i];
+    double t48 = P[65 * N + i];
+    double t49 = t46 - 0x1.0000000000000p+0;
+    double t50 = fabs(t49);
+    double t51 = 0x1.0000000000000p+0 - t50;
+    double t52 = (0x0.0p+0 > t51) ? 0x0.0p+0 : t51;
+    double t53 = (0x0.0p+0 > t46) ? 0x0.0p+0 : t46;
+    double t54 = (0x1.0000000000000p+1 < t53) ? 0x1.0000000000000p+1 : t53;
+    double t55 = 0x1.921fb54442d18p+1 * t54;
+    double t56 = cos(t55);
+    double t57 = 0x1.0000000000000p+0 - t56;
+    double t58 = 0x1.0000000000000p-1 * t57;
+    double t59 = t47 * t52;
+    double t60 = t48 * t58;
+    double t61 = t59 + t60;
+    double t62 = t42 * t45;
+    double t63 = t46 - t62;
+    double t64 = t63 - 0x1.0000000000000p+0;
+    double t65 = fabs(t64);
+    double t66 = 0x1.0000000000000p+0 - t65;
+    double t67 = (0x0.0p+0 > t66) ? 0x0.0p+0 : t66;
+    double t68 = (0x0.0p+0 > t63) ? 0x0.0p+0 : t63;
+    double t69 = (0x1.0000000000000p+1 < t68) ? 0x1.0000000000000p+1 : t68;
+    double t70 = 0x1.921fb54442d18p+1 * t69;
+    double t71 = cos(t70);
+    double t72 = 0x1.0000000000000p+0 - t71;
+    double t73 = 0x1.0000000000000p-1 * t72;
+    double t74 = t47 * t67;
+    double t75 = t48 * t73;
+    double t76 = t74 + t75;
+    double t77 = P[66 * N + i];
+    double t78 = t77 * t61;
+    double t79 = t77 * t76;
+    double t80 = P[67 * N + i];
+    double t81 = t80 * t61;
+    double t82 = t32 + t78;
+    double t83 = t41 + t79;
+    double t84 = t36 + t81;
+    S[21 * N + i] = t82;
+    S[22 * N + i] = t84;
+    double t85 = P[18 * N + i];
+    double t86 = P[19 * N + i];
+    double t87 = t84 * t86;
+    double t88 = t1 + t87;
+    double t89 = (0x1.0624dd2f1a9fcp-10 > t88) ? 0x1.0624dd2f1a9fcp-10 : t88;
+    double t90 = t89 * t85;
+    double t91 = t82 / t90;
+    double t92 = t83 / t90;
+    S[18 * N + i] = t91;
+    S[19 * N + i] = t92;
+    S[20 * N + i] = t87;
+    double t93 = P[0 * N + i];
+    double t94 = t93 * t5;
+    double t95 = t94 - t13;
+    double t96 = P[27 * N + i];
+    double t97 = P[28 * N + i];
+    double t98 = sin(t3);
+    double t99 = t96 * t98;
+    double t100 = t94 - t99;
+    double t101 = t97 * t98;
+    double t102 = t94 + t101;
+    double t103 = (t102 < t100) ? t102 : t100;
+    double t104 = t3 - t2;
+    double t105 = P[5 * N + i];
+    double t106 = t1 - t105;
+    double t107 = t106 / t105;
+    double t108 = P[22 * N + i];
+    double t109 = t4 * t108;
+    double t110 = sin(t2);
+    double t111 = t1 * t110;
+    double t112 = P[24 * N + i];
+    double t113 = t111 * t112;
+    int b114 = t103 <= 0x0.0p+0;
+    double t115 = P[10 * N + i];
+    int b116 = t104 > t115;
+    double t117 = P[29 * N + i];
+    int b118 = t94 > t117;
+    double t119 = P[30 * N + i];
+    int b120 = t1 < t119;
+    int b121 = b118 | b120;
+    double t122 = P[31 * N + i];
+    int b123 = t1 > t122;
+    int b124 = b121 | b123;
+    double t125 = fabs(t2);
+    int b126 = t125 > 0x1.6666666666666p-2;
+    int b127 = b124 | b126;
+    double t128 = fabs(t3);
+    int b129 = t128 > 0x1.0000000000000p-1;
+    int b130 = b127 | b129;
+    double t131 = fabs(t109);
+    int b132 = t131 > 0x1.8000000000000p+0;
+    int b133 = b130 | b132;
+    int b134 = t104 < -0x1.999999999999ap-3;
+    int b135 = b133 | b134;
+    S[23 * N + i] = 0x0.0p+0;
+    S[24 * N + i] = 0;
+    S[25 * N + i] = 0;
+    S[29 * N + i] = 0;
+    S[26 * N + i] = b114;
+    S[27 * N + i] = b116;
+    S[28 * N + i] = b135;
+    S[30 * N + i] = t103;
+    S[31 * N + i] = t113;
+    double t136 = t1 + t87;
+    double t137 = t136 - t105;
+    double t138 = t137 / t105;
+    double t139 = t95 * 0x1.0000000000000p+1;
+    double t140 = t94 - 0x1.0000000000000p+0;
+    double t141 = t138 * 0x1.4000000000000p+3;
+    double t142 = t2 * 0x1.4000000000000p+3;
+    double t143 = t3 - 0x1.999999999999ap-5;
+    double t144 = t143 * 0x1.4000000000000p+3;
+    double t145 = t109 * 0x1.0000000000000p+1;
+    double t146 = t104 + t91;
+    double t147 = t146 - 0x1.47ae147ae147bp-4;
+    double t148 = t147 * 0x1.4000000000000p+3;
+    double t149 = t7 - 0x1.0000000000000p-1;
+    double t150 = t149 * 0x1.0000000000000p+1;
+    double t151 = P[26 * N + i];
+    double t152 = t8 * t151;
+    { double o = t139; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 0] = (float)o; }
+    { double o = t140; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 1] = (float)o; }
+    { double o = t141; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 2] = (float)o; }
+    { double o = t142; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 3] = (float)o; }
+    { double o = t144; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 4] = (float)o; }
+    { double o = t145; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 5] = (float)o; }
+    { double o = t148; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 6] = (float)o; }
+    { double o = t113; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 7] = (float)o; }
+    { double o = t150; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 8] = (float)o; }
+    { double o = t152; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 9] = (float)o; }
   }
   return 0;
 }
@@ -4175,6 +4850,74 @@ done:
 
 
 
+static PyObject *py_initial_height(PyObject *self, PyObject *args) {
+  PyObject *o[8];
+  if (!PyArg_ParseTuple(args, "OOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
+                        &o[7])) return NULL;
+  static const char *names[7] = {"P", "S", "NZ", "HI", "TG", "IN", "OBS"};
+  Py_buffer b[7], ib;
+  int have[7] = {0}, have_ids = 0;
+  long *ids = NULL;
+  PyObject *res = NULL;
+  Py_ssize_t n = 0, m = 0;
+  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  if (b[1].len == 0 || b[1].len % (HEIGHT_NS * 8)) {
+    PyErr_SetString(PyExc_ValueError, "S must be (NS, N) float64 with N >= 1");
+    goto done;
+  }
+  n = b[1].len / (HEIGHT_NS * 8);
+  if (get_buffer(o[0], &b[0], HEIGHT_NP * n, 0, "d", 8, "P") < 0) goto done;
+  have[0] = 1;
+  for (int k = 2; k < 5; k++) {
+    if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
+    have[k] = 1;
+    if (b[k].len == 0 || b[k].len % (n * 8)) {
+      PyErr_Format(PyExc_ValueError, "%s must be (rows, N) float64", names[k]);
+      goto done;
+    }
+  }
+  m = n;
+  if (o[7] != Py_None) {
+    if (PyObject_GetBuffer(o[7], &ib, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
+    have_ids = 1;
+    if (ib.itemsize != sizeof(long) || ib.format == NULL
+        || (strcmp(ib.format, "l") != 0 && strcmp(ib.format, "q") != 0)) {
+      PyErr_SetString(PyExc_ValueError, "ids must be a C-contiguous int64 array");
+      goto done;
+    }
+    ids = (long *)ib.buf;
+    m = ib.len / (Py_ssize_t)sizeof(long);
+    for (Py_ssize_t j = 0; j < m; j++) {
+      if (ids[j] < 0 || ids[j] >= n) {
+        PyErr_Format(PyExc_ValueError, "ids[%zd] = %ld outside [0, %zd)", j, ids[j], n);
+        goto done;
+      }
+    }
+  }
+  if (get_buffer(o[5], &b[5], INIT_NIN * m, 0, "d", 8, "IN") < 0) goto done;
+  have[5] = 1;
+  if (get_buffer(o[6], &b[6], NOBS * n, 1, "f", 4, "OBS") < 0) goto done;
+  have[6] = 1;
+  {
+    long env = -1;
+    int code;
+    Py_BEGIN_ALLOW_THREADS
+    code = initial_height_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
+                               b[6].buf, (long)n, (long)(b[2].len / 8 / n),
+                               (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids,
+                               (long)m, &env);
+    Py_END_ALLOW_THREADS
+    res = Py_BuildValue("(il)", code, env);
+  }
+done:
+  if (have_ids) PyBuffer_Release(&ib);
+  for (int k = 0; k < 7; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  return res;
+}
+
+
+
 static PyObject *py_step_flare(PyObject *self, PyObject *args) {
   PyObject *o[9];
   if (!PyArg_ParseTuple(args, "OOOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
@@ -4245,6 +4988,74 @@ static PyObject *py_step_flare(PyObject *self, PyObject *args) {
 done:
   if (have_ids) PyBuffer_Release(&ib);
   for (int k = 0; k < 8; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  return res;
+}
+
+
+
+static PyObject *py_initial_flare(PyObject *self, PyObject *args) {
+  PyObject *o[8];
+  if (!PyArg_ParseTuple(args, "OOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
+                        &o[7])) return NULL;
+  static const char *names[7] = {"P", "S", "NZ", "HI", "TG", "IN", "OBS"};
+  Py_buffer b[7], ib;
+  int have[7] = {0}, have_ids = 0;
+  long *ids = NULL;
+  PyObject *res = NULL;
+  Py_ssize_t n = 0, m = 0;
+  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  if (b[1].len == 0 || b[1].len % (FLARE_NS * 8)) {
+    PyErr_SetString(PyExc_ValueError, "S must be (NS, N) float64 with N >= 1");
+    goto done;
+  }
+  n = b[1].len / (FLARE_NS * 8);
+  if (get_buffer(o[0], &b[0], FLARE_NP * n, 0, "d", 8, "P") < 0) goto done;
+  have[0] = 1;
+  for (int k = 2; k < 5; k++) {
+    if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
+    have[k] = 1;
+    if (b[k].len == 0 || b[k].len % (n * 8)) {
+      PyErr_Format(PyExc_ValueError, "%s must be (rows, N) float64", names[k]);
+      goto done;
+    }
+  }
+  m = n;
+  if (o[7] != Py_None) {
+    if (PyObject_GetBuffer(o[7], &ib, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
+    have_ids = 1;
+    if (ib.itemsize != sizeof(long) || ib.format == NULL
+        || (strcmp(ib.format, "l") != 0 && strcmp(ib.format, "q") != 0)) {
+      PyErr_SetString(PyExc_ValueError, "ids must be a C-contiguous int64 array");
+      goto done;
+    }
+    ids = (long *)ib.buf;
+    m = ib.len / (Py_ssize_t)sizeof(long);
+    for (Py_ssize_t j = 0; j < m; j++) {
+      if (ids[j] < 0 || ids[j] >= n) {
+        PyErr_Format(PyExc_ValueError, "ids[%zd] = %ld outside [0, %zd)", j, ids[j], n);
+        goto done;
+      }
+    }
+  }
+  if (get_buffer(o[5], &b[5], INIT_NIN * m, 0, "d", 8, "IN") < 0) goto done;
+  have[5] = 1;
+  if (get_buffer(o[6], &b[6], NOBS * n, 1, "f", 4, "OBS") < 0) goto done;
+  have[6] = 1;
+  {
+    long env = -1;
+    int code;
+    Py_BEGIN_ALLOW_THREADS
+    code = initial_flare_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
+                               b[6].buf, (long)n, (long)(b[2].len / 8 / n),
+                               (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids,
+                               (long)m, &env);
+    Py_END_ALLOW_THREADS
+    res = Py_BuildValue("(il)", code, env);
+  }
+done:
+  if (have_ids) PyBuffer_Release(&ib);
+  for (int k = 0; k < 7; k++) if (have[k]) PyBuffer_Release(&b[k]);
   return res;
 }
 
@@ -4323,11 +5134,82 @@ done:
   return res;
 }
 
+
+
+static PyObject *py_initial_thrust_altitude(PyObject *self, PyObject *args) {
+  PyObject *o[8];
+  if (!PyArg_ParseTuple(args, "OOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
+                        &o[7])) return NULL;
+  static const char *names[7] = {"P", "S", "NZ", "HI", "TG", "IN", "OBS"};
+  Py_buffer b[7], ib;
+  int have[7] = {0}, have_ids = 0;
+  long *ids = NULL;
+  PyObject *res = NULL;
+  Py_ssize_t n = 0, m = 0;
+  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  if (b[1].len == 0 || b[1].len % (THRUST_ALTITUDE_NS * 8)) {
+    PyErr_SetString(PyExc_ValueError, "S must be (NS, N) float64 with N >= 1");
+    goto done;
+  }
+  n = b[1].len / (THRUST_ALTITUDE_NS * 8);
+  if (get_buffer(o[0], &b[0], THRUST_ALTITUDE_NP * n, 0, "d", 8, "P") < 0) goto done;
+  have[0] = 1;
+  for (int k = 2; k < 5; k++) {
+    if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
+    have[k] = 1;
+    if (b[k].len == 0 || b[k].len % (n * 8)) {
+      PyErr_Format(PyExc_ValueError, "%s must be (rows, N) float64", names[k]);
+      goto done;
+    }
+  }
+  m = n;
+  if (o[7] != Py_None) {
+    if (PyObject_GetBuffer(o[7], &ib, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
+    have_ids = 1;
+    if (ib.itemsize != sizeof(long) || ib.format == NULL
+        || (strcmp(ib.format, "l") != 0 && strcmp(ib.format, "q") != 0)) {
+      PyErr_SetString(PyExc_ValueError, "ids must be a C-contiguous int64 array");
+      goto done;
+    }
+    ids = (long *)ib.buf;
+    m = ib.len / (Py_ssize_t)sizeof(long);
+    for (Py_ssize_t j = 0; j < m; j++) {
+      if (ids[j] < 0 || ids[j] >= n) {
+        PyErr_Format(PyExc_ValueError, "ids[%zd] = %ld outside [0, %zd)", j, ids[j], n);
+        goto done;
+      }
+    }
+  }
+  if (get_buffer(o[5], &b[5], INIT_NIN * m, 0, "d", 8, "IN") < 0) goto done;
+  have[5] = 1;
+  if (get_buffer(o[6], &b[6], NOBS * n, 1, "f", 4, "OBS") < 0) goto done;
+  have[6] = 1;
+  {
+    long env = -1;
+    int code;
+    Py_BEGIN_ALLOW_THREADS
+    code = initial_thrust_altitude_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
+                               b[6].buf, (long)n, (long)(b[2].len / 8 / n),
+                               (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids,
+                               (long)m, &env);
+    Py_END_ALLOW_THREADS
+    res = Py_BuildValue("(il)", code, env);
+  }
+done:
+  if (have_ids) PyBuffer_Release(&ib);
+  for (int k = 0; k < 7; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  return res;
+}
+
 static PyMethodDef methods[] = {
   {"rk4_rows", py_rk4_rows, METH_VARARGS, "rk4_rows(K, TAB, Y, thr, de, agw, agt, ug, dt, substeps) -> (code, env)"},
   {"step_height", py_step_height, METH_VARARGS, "step_height(P, S, NZ, HI, TG, TAB, A, OBS, ids) -> (code, env)"},
+  {"initial_height", py_initial_height, METH_VARARGS, "initial_height(P, S, NZ, HI, TG, IN, OBS, ids) -> (code, env)"},
   {"step_flare", py_step_flare, METH_VARARGS, "step_flare(P, S, NZ, HI, TG, TAB, A, OBS, ids) -> (code, env)"},
+  {"initial_flare", py_initial_flare, METH_VARARGS, "initial_flare(P, S, NZ, HI, TG, IN, OBS, ids) -> (code, env)"},
   {"step_thrust_altitude", py_step_thrust_altitude, METH_VARARGS, "step_thrust_altitude(P, S, NZ, HI, TG, TAB, A, OBS, ids) -> (code, env)"},
+  {"initial_thrust_altitude", py_initial_thrust_altitude, METH_VARARGS, "initial_thrust_altitude(P, S, NZ, HI, TG, IN, OBS, ids) -> (code, env)"},
   {NULL, NULL, 0, NULL}
 };
 

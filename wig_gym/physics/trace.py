@@ -188,6 +188,10 @@ class Buffer:
     def set(self, idx: Any, value: Any) -> None:
         self.tr.ops.append(Op("scatter", None, (self.name, idx, value)))
 
+    def fill(self, value: Any) -> None:
+        """Every row of this env's buffer set to ``value``."""
+        self.tr.ops.append(Op("fill", None, (self.name, value)))
+
 
 # -- emitters --------------------------------------------------------------------------------
 
@@ -255,6 +259,11 @@ def emit_c(ops: Sequence[Op], arrays: dict[str, str], fail: str,
             ng += 1
             g = bounded(a[0], a[1], ng)
             lines.append(f"{arrays[a[0]]}[i * ROWS_{arrays[a[0]]} + {g}] = {v(a[2])};")
+            continue
+        if o.op == "fill":
+            arr = arrays[a[0]]
+            lines.append(f"for (long r = 0; r < ROWS_{arr}; r++) {arr}[i * ROWS_{arr} + r] = "
+                         f"{v(a[1])};")
             continue
         if o.op == "obs":
             k, x = a
@@ -345,6 +354,9 @@ def emit_py(ops: Sequence[Op], arrays: dict[str, str], oob: int) -> list[str]:
             ng += 1
             g = bounded(a[0], a[1], ng)
             lines.append(f"{arrays[a[0]]}[{g}] = {v(a[2])}")
+            continue
+        if o.op == "fill":
+            lines.append(f"{arrays[a[0]]}[:] = [{v(a[1])}] * len({arrays[a[0]]})")
             continue
         if o.op == "obs":
             k, x = a
