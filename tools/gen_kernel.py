@@ -137,6 +137,7 @@ def generate() -> tuple[str, str]:
                                emit_py(itr.ops, arrays, OOB)))
         c_kernels.append(_c_initial(name, itr))
         itr, keys, vals = trace_info(task)
+        c_kernels.append(_c_info(name, keys, vals, itr))
         body = emit_py(itr.ops, {"P": "P", "S": "S"}, OOB)
         ret = ", ".join(f"t{v.id}" for v in vals)
         py += ["", "", f"{name.upper()}_INFO_KEYS = {keys!r}", "", "",
@@ -167,6 +168,7 @@ def _c_rk4(tr: Tracer) -> str:
         "                      const double *agt_, const double *ug_, double dt, long substeps,\n"
         "                      long *err_env) {\n"
         "  int code = 0;\n"
+        "  const long LD = N;\n"
         "  for (long i = 0; i < N; i++) {\n"
         f"{args}"
         "    for (long sub = 0; sub < substeps; sub++) {\n"
@@ -183,14 +185,28 @@ def _c_step(name: str, task, tr: Tracer, ns: int, np_: int) -> str:
         f"#define {name.upper()}_ADIM {task.action_dim}\n"
         f"static int step_{name}_kernel(const double *P, double *S, const double *NZ,\n"
         "    double *HI, const double *TG, const double *TAB, const double *A, float *OBS,\n"
-        "    long N, long ROWS_NZ, long ROWS_HI, long ROWS_TG, const long *ids, long m,\n"
-        "    long *err_env) {\n"
+        "    long N, long LD, long PN, long ROWS_NZ, long ROWS_HI, long ROWS_TG,\n"
+        "    const long *ids, long m, long *err_env) {\n"
         f"  const long ADIM = {task.action_dim};\n"
         "  int code = 0;\n"
         "  for (long j = 0; j < m; j++) {\n"
         "    long i = ids ? ids[j] : j;\n"
+        "    long PI = PN == 1 ? 0 : i;\n"
         "    double a0 = A[i * ADIM];\n"
         f"{a1}"
+        + textwrap.indent("\n".join(body), "    ") + "\n"
+        "  }\n  return 0;\n}\n")
+
+
+def _c_info(name: str, keys: tuple[str, ...], vals: tuple[object, ...], tr: Tracer) -> str:
+    ops = list(tr.ops) + [Op("out", None, (k, x)) for k, x in enumerate(vals)]
+    body = emit_c(ops, {"P": "P", "S": "S"}, "return code;")
+    return (
+        f"#define {name.upper()}_NINFO {len(keys)}\n"
+        f"static int info_{name}_kernel(const double *P, const double *S, double *OUT, long N,\n"
+        "                              long LD, long PN) {\n  int code = 0;\n  (void)code;\n"
+        "  for (long i = 0; i < N; i++) {\n"
+        "    long PI = PN == 1 ? 0 : i;\n"
         + textwrap.indent("\n".join(body), "    ") + "\n"
         "  }\n  return 0;\n}\n")
 
@@ -202,11 +218,13 @@ def _c_initial(name: str, tr: Tracer) -> str:
                    for k, a in enumerate(INIT_ARGS))
     return (
         f"static int initial_{name}_kernel(const double *P, double *S, const double *NZ,\n"
-        "    double *HI, const double *TG, const double *IN, float *OBS, long N, long ROWS_NZ,\n"
-        "    long ROWS_HI, long ROWS_TG, const long *ids, long m, long *err_env) {\n"
+        "    double *HI, const double *TG, const double *IN, float *OBS, long N, long LD,\n"
+        "    long PN, long ROWS_NZ, long ROWS_HI, long ROWS_TG, const long *ids, long m,\n"
+        "    long *err_env) {\n"
         "  int code = 0;\n"
         "  for (long j = 0; j < m; j++) {\n"
         "    long i = ids ? ids[j] : j;\n"
+        "    long PI = PN == 1 ? 0 : i;\n"
         f"{args}"
         + textwrap.indent("\n".join(body), "    ") + "\n"
         "  }\n  return 0;\n}\n")
@@ -220,10 +238,13 @@ def _c_module(kernels: list[str], meta: list[tuple[str, int]]) -> str:
         u = name.upper()
         wrappers.append(STEP_WRAPPER.replace("NAME", name).replace("UPPER", u))
         wrappers.append(INITIAL_WRAPPER.replace("NAME", name).replace("UPPER", u))
+        wrappers.append(INFO_WRAPPER.replace("NAME", name).replace("UPPER", u))
         methods.append(f'  {{"step_{name}", py_step_{name}, METH_VARARGS, "step_{name}(P, S, '
                        f'NZ, HI, TG, TAB, A, OBS, ids) -> (code, env)"}},')
         methods.append(f'  {{"initial_{name}", py_initial_{name}, METH_VARARGS, "initial_{name}'
                        f'(P, S, NZ, HI, TG, IN, OBS, ids) -> (code, env)"}},')
+        methods.append(f'  {{"info_{name}", py_info_{name}, METH_VARARGS, "info_{name}'
+                       f'(P, S, OUT, N): the info entries as rows of OUT (NINFO, LD)"}},')
     return (f"/* {HEADER} */\n" + C_PRELUDE + "\n".join(kernels) + RK4_WRAPPER
             + "\n".join(wrappers) + "static PyMethodDef methods[] = {\n" + "\n".join(methods)
             + "\n  {NULL, NULL, 0, NULL}\n};\n" + C_MODULE)
@@ -275,6 +296,23 @@ static int get_buffer(PyObject *obj, Py_buffer *view, Py_ssize_t count, int writ
     return -1;
   }}
   return 0;
+}}
+
+/* S-like arrays are (fields, LD) float64 with LD >= n (padded rows): returns LD or -1. */
+static long leading(Py_buffer *b, Py_ssize_t fields, Py_ssize_t n, const char *name) {{
+  if (b->len == 0 || b->len % (fields * 8) || b->len / (fields * 8) < n) {{
+    PyErr_Format(PyExc_ValueError, "%s must be (%zd, LD) float64 with LD >= N = %zd", name,
+                 fields, n);
+    return -1;
+  }}
+  return (long)(b->len / (fields * 8));
+}}
+
+/* P is (fields, LD) per env (LD >= n) or (fields, 1) shared: returns its row stride, 1 when
+   shared (then every env reads column 0), or -1. */
+static long params_stride(Py_buffer *b, Py_ssize_t fields, Py_ssize_t n) {{
+  if (b->len == fields * 8) return 1;
+  return leading(b, fields, n, "P");
 }}
 
 """
@@ -334,16 +372,22 @@ static PyObject *py_step_NAME(PyObject *self, PyObject *args) {
   long *ids = NULL;
   PyObject *res = NULL;
   Py_ssize_t n = 0, m = 0;
-  /* S fixes N: (UPPER_NS, N) float64. */
-  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
-  have[1] = 1;
-  if (b[1].len == 0 || b[1].len % (UPPER_NS * 8)) {
-    PyErr_SetString(PyExc_ValueError, "S must be (NS, N) float64 with N >= 1");
+  /* OBS fixes N: (N, NOBS) float32; S is (NS, LD) float64 with LD >= N. */
+  if (get_buffer(o[7], &b[7], -1, 1, "f", 4, "OBS") < 0) goto done;
+  have[7] = 1;
+  n = b[7].len / (NOBS * 4);
+  if (n < 1 || b[7].len != n * NOBS * 4) {
+    PyErr_SetString(PyExc_ValueError, "OBS must be (N, NOBS) float32 with N >= 1");
     goto done;
   }
-  n = b[1].len / (UPPER_NS * 8);
-  if (get_buffer(o[0], &b[0], UPPER_NP * n, 0, "d", 8, "P") < 0) goto done;
+  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  long ld = leading(&b[1], UPPER_NS, n, "S");
+  if (ld < 0) goto done;
+  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
   have[0] = 1;
+  long pn = params_stride(&b[0], UPPER_NP, n);
+  if (pn < 0) goto done;
   for (int k = 2; k < 5; k++) {
     if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
     have[k] = 1;
@@ -360,8 +404,6 @@ static PyObject *py_step_NAME(PyObject *self, PyObject *args) {
   }
   if (get_buffer(o[6], &b[6], UPPER_ADIM * n, 0, "d", 8, "A") < 0) goto done;
   have[6] = 1;
-  if (get_buffer(o[7], &b[7], NOBS * n, 1, "f", 4, "OBS") < 0) goto done;
-  have[7] = 1;
   m = n;
   if (o[8] != Py_None) {
     if (PyObject_GetBuffer(o[8], &ib, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
@@ -385,7 +427,7 @@ static PyObject *py_step_NAME(PyObject *self, PyObject *args) {
     int code;
     Py_BEGIN_ALLOW_THREADS
     code = step_NAME_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                            b[6].buf, b[7].buf, (long)n, (long)(b[2].len / 8 / n),
+                            b[6].buf, b[7].buf, (long)n, ld, pn, (long)(b[2].len / 8 / n),
                             (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids, (long)m,
                             &env);
     Py_END_ALLOW_THREADS
@@ -410,15 +452,22 @@ static PyObject *py_initial_NAME(PyObject *self, PyObject *args) {
   long *ids = NULL;
   PyObject *res = NULL;
   Py_ssize_t n = 0, m = 0;
-  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
-  have[1] = 1;
-  if (b[1].len == 0 || b[1].len % (UPPER_NS * 8)) {
-    PyErr_SetString(PyExc_ValueError, "S must be (NS, N) float64 with N >= 1");
+  /* OBS fixes N: (N, NOBS) float32; S is (NS, LD) float64 with LD >= N. */
+  if (get_buffer(o[6], &b[6], -1, 1, "f", 4, "OBS") < 0) goto done;
+  have[6] = 1;
+  n = b[6].len / (NOBS * 4);
+  if (n < 1 || b[6].len != n * NOBS * 4) {
+    PyErr_SetString(PyExc_ValueError, "OBS must be (N, NOBS) float32 with N >= 1");
     goto done;
   }
-  n = b[1].len / (UPPER_NS * 8);
-  if (get_buffer(o[0], &b[0], UPPER_NP * n, 0, "d", 8, "P") < 0) goto done;
+  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  long ld = leading(&b[1], UPPER_NS, n, "S");
+  if (ld < 0) goto done;
+  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
   have[0] = 1;
+  long pn = params_stride(&b[0], UPPER_NP, n);
+  if (pn < 0) goto done;
   for (int k = 2; k < 5; k++) {
     if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
     have[k] = 1;
@@ -447,14 +496,12 @@ static PyObject *py_initial_NAME(PyObject *self, PyObject *args) {
   }
   if (get_buffer(o[5], &b[5], INIT_NIN * m, 0, "d", 8, "IN") < 0) goto done;
   have[5] = 1;
-  if (get_buffer(o[6], &b[6], NOBS * n, 1, "f", 4, "OBS") < 0) goto done;
-  have[6] = 1;
   {
     long env = -1;
     int code;
     Py_BEGIN_ALLOW_THREADS
     code = initial_NAME_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                               b[6].buf, (long)n, (long)(b[2].len / 8 / n),
+                               b[6].buf, (long)n, ld, pn, (long)(b[2].len / 8 / n),
                                (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids,
                                (long)m, &env);
     Py_END_ALLOW_THREADS
@@ -463,6 +510,37 @@ static PyObject *py_initial_NAME(PyObject *self, PyObject *args) {
 done:
   if (have_ids) PyBuffer_Release(&ib);
   for (int k = 0; k < 7; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  return res;
+}
+
+"""
+
+INFO_WRAPPER = """
+static PyObject *py_info_NAME(PyObject *self, PyObject *args) {
+  PyObject *o[3];
+  Py_ssize_t n_arg;
+  if (!PyArg_ParseTuple(args, "OOOn", &o[0], &o[1], &o[2], &n_arg)) return NULL;
+  Py_buffer b[3];
+  int have[3] = {0};
+  PyObject *res = NULL;
+  Py_ssize_t n = 0;
+  n = n_arg;
+  if (n < 1) { PyErr_SetString(PyExc_ValueError, "N must be >= 1"); goto done; }
+  if (get_buffer(o[1], &b[1], -1, 0, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  long ld = leading(&b[1], UPPER_NS, n, "S");
+  if (ld < 0) goto done;
+  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
+  have[0] = 1;
+  long pn = params_stride(&b[0], UPPER_NP, n);
+  if (pn < 0) goto done;
+  if (get_buffer(o[2], &b[2], UPPER_NINFO * ld, 1, "d", 8, "OUT") < 0) goto done;
+  have[2] = 1;
+  info_NAME_kernel(b[0].buf, b[1].buf, b[2].buf, (long)n, ld, pn);
+  Py_INCREF(Py_None);
+  res = Py_None;
+done:
+  for (int k = 0; k < 3; k++) if (have[k]) PyBuffer_Release(&b[k]);
   return res;
 }
 

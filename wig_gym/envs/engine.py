@@ -80,6 +80,7 @@ class Engine:
         self.o_list = [0.0] * len(C.OBS_NAMES)
         self._ep_cache: dict[Any, tuple[np.ndarray, np.ndarray]] = {}
         self._plist: list[float] = []
+        self._info_rows: np.ndarray | None = None
         self.build()
 
     def build(self) -> None:
@@ -93,21 +94,27 @@ class Engine:
         self.checks = getattr(_kernel_py, f"{u}_CHECKS")
         self.info_keys = getattr(_kernel_py, f"{u}_INFO_KEYS")
         self.initial_c = getattr(_kernel, f"initial_{name}") if self.compiled else None
+        self.info_c = getattr(_kernel, f"info_{name}") if self.compiled else None
         self.initial_py = getattr(_kernel_py, f"initial_{name}")
         self.info_py = getattr(_kernel_py, f"info_{name}")
         self.kernel_c = getattr(_kernel, f"step_{name}") if self.compiled else None
         self.kernel_py = getattr(_kernel_py, f"step_{name}")
         self.tables = get_model(self.params_obj).tables
+        # Which info entries are flags (from the generated Python info of one env).
+        probe = self.info_py([0.0] * len(self.param_layout), [0.0] * len(self.state_layout))
+        self._bool_info = {k for k, v in zip(self.info_keys, probe, strict=True)
+                           if isinstance(v, bool)}
 
     def __getstate__(self) -> dict[str, Any]:
         d = self.__dict__.copy()
         for k in ("kernel_c", "kernel_py", "tables", "checks", "info_keys", "info_py",
-                  "initial_c", "initial_py"):
+                  "initial_c", "initial_py", "info_c", "_info_rows"):
             d.pop(k, None)
         return d
 
     def __setstate__(self, d: dict[str, Any]) -> None:
         self.__dict__.update(d)
+        self._info_rows = None
         self.build()
 
     # -- parameters ----------------------------------------------------------------------
@@ -149,9 +156,8 @@ class Engine:
         idx, vals = self._episode_params(ep.gust_level, ep.gust)
         noise = st.noise if col is None else st.noise[col]
         turb = ep.gust_level != "none"
+        P.assign(idx, vals, col)
         if isinstance(P.p, list):  # the pure-Python single env: lists
-            for k, x in zip(idx.tolist(), vals.tolist(), strict=True):
-                P.p[k] = x
             noise[:] = rng.standard_normal(_NB * 4).tolist() if turb else [0.0] * len(noise)
             st.targets[:] = list(ep.targets_c)
             self.initial_py(P.p, st.s, st.noise, st.hist, st.targets, self.o_list, *ep.state,
@@ -159,11 +165,9 @@ class Engine:
             self.obs[:] = self.o_list
             return
         if col is None:
-            P.p[idx] = vals
             st.targets[:] = ep.targets_c
             self._plist = P.p.tolist()  # for info(); P changes only here
         else:
-            P.p[idx, col] = vals
             st.targets[col] = ep.targets_c
         if turb:
             rng.standard_normal(out=noise)
@@ -177,7 +181,7 @@ class Engine:
         ``(v, gamma, theta, q, z, x, throttle, elevator)``, one per env."""
         st, P = self.state, self.params
         if self.compiled:
-            code, env = self.initial_c(P.p, st.s, st.noise, st.hist, st.targets,
+            code, env = self.initial_c(P.buffer, st.buffer, st.noise, st.hist, st.targets,
                                        np.ascontiguousarray(inputs), self.obs, ids)
             if code:  # pragma: no cover - the inputs are checked episodes
                 self._fail(code, env)
@@ -212,7 +216,7 @@ class Engine:
         zero = np.zeros(len(ids))
         st.targets[ids] = np.stack(targets, axis=1)
         idx, vals = self._episode_params(self.level, None)
-        self.params.p[np.ix_(idx, ids)] = vals[:, None]
+        self.params.assign(idx, vals, ids)
         inputs = np.stack((v, gamma * np.ones_like(v), th, zero, h0 / ph.mu, zero, thr, de),
                           axis=1)
         self._initial(inputs, np.ascontiguousarray(ids, dtype=np.int64))
@@ -241,7 +245,7 @@ class Engine:
             full &= sel
         if full.any():
             on = self.params.p[self.param_layout.index["turb_on"]] > 0.5
-            for i in np.flatnonzero(full & on).tolist():
+            for i in np.flatnonzero(full & on).tolist():  # (on broadcasts when shared)
                 rngs[i].standard_normal(out=st.noise[i])  # type: ignore[index]
             row[full] = 0.0
 
@@ -251,7 +255,7 @@ class Engine:
         observations land in :attr:`obs`, everything else in the state."""
         st, P = self.state, self.params
         if self.compiled:
-            code, env = self.kernel_c(P.p, st.s, st.noise, st.hist, st.targets,
+            code, env = self.kernel_c(P.buffer, st.buffer, st.noise, st.hist, st.targets,
                                       self.tables.flat, self.actions, self.obs, ids)
             if code:
                 self._fail(code, env)
@@ -298,6 +302,17 @@ class Engine:
             s = st.s if isinstance(st.s, list) else st.s.tolist()
             p = self.params.p if isinstance(self.params.p, list) else self._plist
             return dict(zip(self.info_keys, self.info_py(p, s), strict=True))
+        if self.compiled:
+            # transition.info, compiled: one row per entry (bools as 0/1).
+            # (A buffer kept between calls: a fresh one of this size would be new pages from
+            # the OS each time, whose first touch costs more than the kernel.)
+            n = self.num_envs
+            rows = self._info_rows
+            if rows is None or rows.shape[1] != st.buffer.shape[1]:
+                rows = self._info_rows = np.empty((len(self.info_keys), st.buffer.shape[1]))
+            self.info_c(self.params.buffer, st.buffer, rows, n)
+            return {k: (r[:n] > 0.5 if k in self._bool_info else r[:n].copy())
+                    for k, r in zip(self.info_keys, rows, strict=True)}
         out = transition.info(NUMPY, self.params.view(), st.view(), self.task)
         # Copies of the state's rows (views), which the next step overwrites.
         return {k: (v.copy() if isinstance(v, np.ndarray) and v.base is not None else v)

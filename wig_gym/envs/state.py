@@ -202,6 +202,13 @@ class BufferView:
             self.data[self.cols] = np.asarray(value)[:, None]
 
 
+def padded(n: int) -> int:
+    """The row length that stores ``n`` envs: rows of a power-of-two number of float64 map
+    to the same cache sets, which costs the kernel several times its arithmetic, so
+    batches of 16 or more get 8 spare slots per row."""
+    return n + 8 if n >= 16 else n
+
+
 class EnvState:
     """The per-env state: scalar fields (:data:`STATE_FIELDS` + the task's memory) and
     three buffers: the noise block (``NOISE_BLOCK_STEPS x 4`` standard normals), the
@@ -220,10 +227,18 @@ class EnvState:
         sizes = (len(layout), nb, hist_len, n_segments)
         if num_envs is None:
             arrays = [[0.0] * k if python_lists else np.zeros(k) for k in sizes]
-        else:  # fields (F, N); buffers env-major (N, rows)
-            arrays = [np.zeros((sizes[0], num_envs))] + [np.zeros((num_envs, k))
-                                                          for k in sizes[1:]]
-        self.s, self.noise, self.hist, self.targets = arrays
+        else:  # fields (F, N) in padded rows; buffers env-major (N, rows)
+            arrays = [np.zeros((sizes[0], padded(num_envs)))] + [np.zeros((num_envs, k))
+                                                                  for k in sizes[1:]]
+        #: The scalar fields' storage as the kernel reads it (rows padded for a batch).
+        self.buffer, self.noise, self.hist, self.targets = arrays
+
+    @property
+    def s(self) -> Any:
+        """The scalar fields: ``(fields, N)`` (a view of :attr:`buffer`), or flat."""
+        if self.num_envs is None:
+            return self.buffer
+        return self.buffer[:, :self.num_envs]
 
     def view(self, cols: Any = None) -> FieldView:
         return FieldView(self.s, self.layout, cols)
@@ -246,8 +261,10 @@ class EnvState:
 
 
 class EnvParams:
-    """The per-env parameters (:func:`param_fields`): one env (flat) or N envs
-    (``(fields, N)``), so that the kernel can take different parameters per env."""
+    """The per-env parameters (:func:`param_fields`): one env (flat), or N envs as
+    ``(fields, N)``, so that the kernel can take different parameters per env. While every
+    env has the same values they are stored once, ``(fields, 1)`` (:attr:`shared`; the
+    kernel reads them for every env), and expanded on the first per-env write."""
 
     def __init__(self, layout: Layout, values: dict[str, float], num_envs: int | None = None,
                  python_lists: bool = False) -> None:
@@ -258,15 +275,50 @@ class EnvParams:
         self.num_envs = num_envs
         flat = [float(values[n]) for n in layout.names]
         if num_envs is None:
-            self.p = flat if python_lists else np.array(flat)
+            self.buffer: Any = flat if python_lists else np.array(flat)
         else:
-            self.p = np.repeat(np.array(flat)[:, None], num_envs, axis=1)
+            self.buffer = np.array(flat)[:, None]
+
+    @property
+    def p(self) -> Any:
+        """The values: flat, ``(fields, 1)`` shared, or ``(fields, N)`` (a view of the
+        padded :attr:`buffer` the kernel reads)."""
+        if self.num_envs is None or self.buffer.shape[1] == 1:
+            return self.buffer
+        return self.buffer[:, :self.num_envs]
+
+    @property
+    def shared(self) -> bool:
+        """Whether one column serves every env of a batch."""
+        return self.num_envs is not None and self.buffer.shape[1] == 1 and self.num_envs > 1
 
     def view(self, cols: Any = None) -> FieldView:
+        if self.num_envs is not None and self.buffer.shape[1] == 1:
+            return FieldView(self.p, self.layout)  # rows of one value broadcast over envs
         return FieldView(self.p, self.layout, cols)
+
+    def assign(self, idx: np.ndarray, vals: np.ndarray, cols: Any = None) -> None:
+        """Set the fields ``idx`` to ``vals`` for all envs (``cols=None``) or envs ``cols``."""
+        if isinstance(self.p, list):
+            for k, x in zip(idx.tolist(), np.asarray(vals).tolist(), strict=True):
+                self.p[k] = x
+            return
+        if self.num_envs is None:
+            self.p[idx] = vals
+            return
+        if cols is None:
+            self.p[idx] = np.asarray(vals).reshape(len(idx), -1)
+            return
+        cols = np.atleast_1d(np.asarray(cols))
+        if self.buffer.shape[1] == 1:
+            if np.array_equal(self.buffer[idx, 0], vals):
+                return  # the shared values already
+            full = np.empty((self.buffer.shape[0], padded(self.num_envs)))
+            full[:] = self.buffer
+            self.buffer = full
+        self.p[np.ix_(idx, cols)] = np.asarray(vals).reshape(len(idx), 1)
 
     def set(self, values: dict[str, float], cols: Any = None) -> None:
         """Write ``values`` (by field name) for all envs or the envs ``cols``."""
-        v = self.view(cols)
-        for k, x in values.items():
-            setattr(v, k, x)
+        idx = np.array([self.layout.index[k] for k in values])
+        self.assign(idx, np.array([float(v) for v in values.values()]), cols)

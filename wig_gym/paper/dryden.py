@@ -19,7 +19,8 @@ import numpy as np
 from scipy import signal
 
 from ..physics import X113, VehicleParams
-from ..physics.disturbances import Disturbances, dryden_psd
+from ..physics.disturbances import Disturbances
+from ..physics.turbulence import dryden_psd
 from .sim import save_png
 
 LEVEL = "moderate"

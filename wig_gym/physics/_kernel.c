@@ -47,11 +47,29 @@ static int get_buffer(PyObject *obj, Py_buffer *view, Py_ssize_t count, int writ
   return 0;
 }
 
+/* S-like arrays are (fields, LD) float64 with LD >= n (padded rows): returns LD or -1. */
+static long leading(Py_buffer *b, Py_ssize_t fields, Py_ssize_t n, const char *name) {
+  if (b->len == 0 || b->len % (fields * 8) || b->len / (fields * 8) < n) {
+    PyErr_Format(PyExc_ValueError, "%s must be (%zd, LD) float64 with LD >= N = %zd", name,
+                 fields, n);
+    return -1;
+  }
+  return (long)(b->len / (fields * 8));
+}
+
+/* P is (fields, LD) per env (LD >= n) or (fields, 1) shared: returns its row stride, 1 when
+   shared (then every env reads column 0), or -1. */
+static long params_stride(Py_buffer *b, Py_ssize_t fields, Py_ssize_t n) {
+  if (b->len == fields * 8) return 1;
+  return leading(b, fields, n, "P");
+}
+
 static int rk4_kernel(const double *K, const double *TAB, double *Y, long N,
                       const double *thr_, const double *de_, const double *agw_,
                       const double *agt_, const double *ug_, double dt, long substeps,
                       long *err_env) {
   int code = 0;
+  const long LD = N;
   for (long i = 0; i < N; i++) {
     double thr = thr_[i];
     double de = de_[i];
@@ -65,12 +83,12 @@ static int rk4_kernel(const double *K, const double *TAB, double *Y, long N,
       double t4 = agt;
       double t5 = ug;
       double t6 = dt;
-      double t7 = Y[0 * N + i];
-      double t8 = Y[1 * N + i];
-      double t9 = Y[2 * N + i];
-      double t10 = Y[3 * N + i];
-      double t11 = Y[4 * N + i];
-      double t12 = Y[5 * N + i];
+      double t7 = Y[0 * LD + i];
+      double t8 = Y[1 * LD + i];
+      double t9 = Y[2 * LD + i];
+      double t10 = Y[3 * LD + i];
+      double t11 = Y[4 * LD + i];
+      double t12 = Y[5 * LD + i];
       int b13 = isfinite(t7);
       if (!(b13)) { code = 1; *err_env = i; return code; }
       int b14 = isfinite(t8);
@@ -816,23 +834,25 @@ static int rk4_kernel(const double *K, const double *TAB, double *Y, long N,
       int b748 = isfinite(t738);
       int b749 = b747 & b748;
       if (!(b749)) { code = 8; *err_env = i; return code; }
-      Y[0 * N + i] = t703;
-      Y[1 * N + i] = t710;
-      Y[2 * N + i] = t717;
-      Y[3 * N + i] = t724;
-      Y[4 * N + i] = t731;
-      Y[5 * N + i] = t738;
+      Y[0 * LD + i] = t703;
+      Y[1 * LD + i] = t710;
+      Y[2 * LD + i] = t717;
+      Y[3 * LD + i] = t724;
+      Y[4 * LD + i] = t731;
+      Y[5 * LD + i] = t738;
     }
   }
   return 0;
 }
 
 static int initial_height_kernel(const double *P, double *S, const double *NZ,
-    double *HI, const double *TG, const double *IN, float *OBS, long N, long ROWS_NZ,
-    long ROWS_HI, long ROWS_TG, const long *ids, long m, long *err_env) {
+    double *HI, const double *TG, const double *IN, float *OBS, long N, long LD,
+    long PN, long ROWS_NZ, long ROWS_HI, long ROWS_TG, const long *ids, long m,
+    long *err_env) {
   int code = 0;
   for (long j = 0; j < m; j++) {
     long i = ids ? ids[j] : j;
+    long PI = PN == 1 ? 0 : i;
     double y0 = IN[j * 8 + 0];
     double y1 = IN[j * 8 + 1];
     double y2 = IN[j * 8 + 2];
@@ -849,26 +869,26 @@ static int initial_height_kernel(const double *P, double *S, const double *NZ,
     double t6 = y5;
     double t7 = thr;
     double t8 = de;
-    S[0 * N + i] = t1;
-    S[1 * N + i] = t2;
-    S[2 * N + i] = t3;
-    S[3 * N + i] = t4;
-    S[4 * N + i] = t5;
-    S[5 * N + i] = t6;
-    S[6 * N + i] = t7;
-    S[7 * N + i] = t8;
+    S[0 * LD + i] = t1;
+    S[1 * LD + i] = t2;
+    S[2 * LD + i] = t3;
+    S[3 * LD + i] = t4;
+    S[4 * LD + i] = t5;
+    S[5 * LD + i] = t6;
+    S[6 * LD + i] = t7;
+    S[7 * LD + i] = t8;
     double t9 = 0x1.0000000000000p+1 * t7;
     double t10 = t9 - 0x1.0000000000000p+0;
-    S[8 * N + i] = t10;
-    double t11 = P[25 * N + i];
+    S[8 * LD + i] = t10;
+    double t11 = P[25 * PN + PI];
     double t12 = t8 / t11;
-    S[9 * N + i] = t12;
-    S[10 * N + i] = 0x0.0p+0;
+    S[9 * LD + i] = t12;
+    S[10 * LD + i] = 0x0.0p+0;
     long g1 = (long)0x0.0p+0;
     if (!(g1 >= 0 && g1 < ROWS_TG && 0x0.0p+0 == (double)g1)) { code = OOB; *err_env = i; return code; }
     double t13 = TG[i * ROWS_TG + g1];
-    S[11 * N + i] = t13;
-    S[32 * N + i] = 0x0.0p+0;
+    S[11 * LD + i] = t13;
+    S[32 * LD + i] = 0x0.0p+0;
     long g2 = (long)0x0.0p+0;
     if (!(g2 >= 0 && g2 < ROWS_NZ && 0x0.0p+0 == (double)g2)) { code = OOB; *err_env = i; return code; }
     double t14 = NZ[i * ROWS_NZ + g2];
@@ -881,44 +901,44 @@ static int initial_height_kernel(const double *P, double *S, const double *NZ,
     long g5 = (long)0x1.8000000000000p+1;
     if (!(g5 >= 0 && g5 < ROWS_NZ && 0x1.8000000000000p+1 == (double)g5)) { code = OOB; *err_env = i; return code; }
     double t17 = NZ[i * ROWS_NZ + g5];
-    double t18 = P[57 * N + i];
+    double t18 = P[57 * PN + PI];
     double t19 = t18 * t14;
-    double t20 = P[58 * N + i];
+    double t20 = P[58 * PN + PI];
     double t21 = t20 * t14;
-    double t22 = P[59 * N + i];
+    double t22 = P[59 * PN + PI];
     double t23 = t22 * t15;
     double t24 = t21 + t23;
-    double t25 = P[60 * N + i];
+    double t25 = P[60 * PN + PI];
     double t26 = t25 * t14;
-    double t27 = P[61 * N + i];
+    double t27 = P[61 * PN + PI];
     double t28 = t27 * t15;
     double t29 = t26 + t28;
-    double t30 = P[62 * N + i];
+    double t30 = P[62 * PN + PI];
     double t31 = t30 * t16;
     double t32 = t29 + t31;
-    double t33 = P[63 * N + i];
+    double t33 = P[63 * PN + PI];
     double t34 = t33 * t17;
-    double t35 = P[56 * N + i];
+    double t35 = P[56 * PN + PI];
     double t36 = t35 * t34;
-    S[12 * N + i] = t19;
-    S[13 * N + i] = t24;
-    S[14 * N + i] = t32;
-    S[15 * N + i] = t34;
-    S[16 * N + i] = 0x1.0000000000000p+0;
+    S[12 * LD + i] = t19;
+    S[13 * LD + i] = t24;
+    S[14 * LD + i] = t32;
+    S[15 * LD + i] = t34;
+    S[16 * LD + i] = 0x1.0000000000000p+0;
     for (long r = 0; r < ROWS_HI; r++) HI[i * ROWS_HI + r] = t32;
-    S[17 * N + i] = 0x0.0p+0;
-    double t37 = P[38 * N + i];
+    S[17 * LD + i] = 0x0.0p+0;
+    double t37 = P[38 * PN + PI];
     double t38 = t37 * t32;
-    double t39 = P[37 * N + i];
+    double t39 = P[37 * PN + PI];
     double t40 = t39 * t32;
     double t41 = t38 + t40;
-    double t42 = P[35 * N + i];
-    double t43 = P[68 * N + i];
+    double t42 = P[35 * PN + PI];
+    double t43 = P[68 * PN + PI];
     double t44 = t6 - t43;
-    double t45 = P[69 * N + i];
+    double t45 = P[69 * PN + PI];
     double t46 = t44 * t45;
-    double t47 = P[64 * N + i];
-    double t48 = P[65 * N + i];
+    double t47 = P[64 * PN + PI];
+    double t48 = P[65 * PN + PI];
     double t49 = t46 - 0x1.0000000000000p+0;
     double t50 = fabs(t49);
     double t51 = 0x1.0000000000000p+0 - t50;
@@ -947,32 +967,32 @@ static int initial_height_kernel(const double *P, double *S, const double *NZ,
     double t74 = t47 * t67;
     double t75 = t48 * t73;
     double t76 = t74 + t75;
-    double t77 = P[66 * N + i];
+    double t77 = P[66 * PN + PI];
     double t78 = t77 * t61;
     double t79 = t77 * t76;
-    double t80 = P[67 * N + i];
+    double t80 = P[67 * PN + PI];
     double t81 = t80 * t61;
     double t82 = t32 + t78;
     double t83 = t41 + t79;
     double t84 = t36 + t81;
-    S[21 * N + i] = t82;
-    S[22 * N + i] = t84;
-    double t85 = P[18 * N + i];
-    double t86 = P[19 * N + i];
+    S[21 * LD + i] = t82;
+    S[22 * LD + i] = t84;
+    double t85 = P[18 * PN + PI];
+    double t86 = P[19 * PN + PI];
     double t87 = t84 * t86;
     double t88 = t1 + t87;
     double t89 = (0x1.0624dd2f1a9fcp-10 > t88) ? 0x1.0624dd2f1a9fcp-10 : t88;
     double t90 = t89 * t85;
     double t91 = t82 / t90;
     double t92 = t83 / t90;
-    S[18 * N + i] = t91;
-    S[19 * N + i] = t92;
-    S[20 * N + i] = t87;
-    double t93 = P[0 * N + i];
+    S[18 * LD + i] = t91;
+    S[19 * LD + i] = t92;
+    S[20 * LD + i] = t87;
+    double t93 = P[0 * PN + PI];
     double t94 = t93 * t5;
     double t95 = t94 - t13;
-    double t96 = P[27 * N + i];
-    double t97 = P[28 * N + i];
+    double t96 = P[27 * PN + PI];
+    double t97 = P[28 * PN + PI];
     double t98 = sin(t3);
     double t99 = t96 * t98;
     double t100 = t94 - t99;
@@ -980,24 +1000,24 @@ static int initial_height_kernel(const double *P, double *S, const double *NZ,
     double t102 = t94 + t101;
     double t103 = (t102 < t100) ? t102 : t100;
     double t104 = t3 - t2;
-    double t105 = P[5 * N + i];
+    double t105 = P[5 * PN + PI];
     double t106 = t1 - t105;
     double t107 = t106 / t105;
-    double t108 = P[22 * N + i];
+    double t108 = P[22 * PN + PI];
     double t109 = t4 * t108;
     double t110 = sin(t2);
     double t111 = t1 * t110;
-    double t112 = P[24 * N + i];
+    double t112 = P[24 * PN + PI];
     double t113 = t111 * t112;
     int b114 = t103 <= 0x0.0p+0;
-    double t115 = P[10 * N + i];
+    double t115 = P[10 * PN + PI];
     int b116 = t104 > t115;
-    double t117 = P[29 * N + i];
+    double t117 = P[29 * PN + PI];
     int b118 = t94 > t117;
-    double t119 = P[30 * N + i];
+    double t119 = P[30 * PN + PI];
     int b120 = t1 < t119;
     int b121 = b118 | b120;
-    double t122 = P[31 * N + i];
+    double t122 = P[31 * PN + PI];
     int b123 = t1 > t122;
     int b124 = b121 | b123;
     double t125 = fabs(t2);
@@ -1011,15 +1031,15 @@ static int initial_height_kernel(const double *P, double *S, const double *NZ,
     int b133 = b130 | b132;
     int b134 = t104 < -0x1.999999999999ap-3;
     int b135 = b133 | b134;
-    S[23 * N + i] = 0x0.0p+0;
-    S[24 * N + i] = 0;
-    S[25 * N + i] = 0;
-    S[29 * N + i] = 0;
-    S[26 * N + i] = b114;
-    S[27 * N + i] = b116;
-    S[28 * N + i] = b135;
-    S[30 * N + i] = t103;
-    S[31 * N + i] = t113;
+    S[23 * LD + i] = 0x0.0p+0;
+    S[24 * LD + i] = 0;
+    S[25 * LD + i] = 0;
+    S[29 * LD + i] = 0;
+    S[26 * LD + i] = b114;
+    S[27 * LD + i] = b116;
+    S[28 * LD + i] = b135;
+    S[30 * LD + i] = t103;
+    S[31 * LD + i] = t113;
     double t136 = t1 + t87;
     double t137 = t136 - t105;
     double t138 = t137 / t105;
@@ -1035,7 +1055,7 @@ static int initial_height_kernel(const double *P, double *S, const double *NZ,
     double t148 = t147 * 0x1.4000000000000p+3;
     double t149 = t7 - 0x1.0000000000000p-1;
     double t150 = t149 * 0x1.0000000000000p+1;
-    double t151 = P[26 * N + i];
+    double t151 = P[26 * PN + PI];
     double t152 = t8 * t151;
     { double o = t139; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 0] = (float)o; }
     { double o = t140; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 1] = (float)o; }
@@ -1051,43 +1071,121 @@ static int initial_height_kernel(const double *P, double *S, const double *NZ,
   return 0;
 }
 
+#define HEIGHT_NINFO 21
+static int info_height_kernel(const double *P, const double *S, double *OUT, long N,
+                              long LD, long PN) {
+  int code = 0;
+  (void)code;
+  for (long i = 0; i < N; i++) {
+    long PI = PN == 1 ? 0 : i;
+    double t1 = P[21 * PN + PI];
+    double t2 = S[4 * LD + i];
+    double t3 = P[0 * PN + PI];
+    double t4 = t2 * t3;
+    double t5 = S[11 * LD + i];
+    double t6 = S[1 * LD + i];
+    double t7 = S[2 * LD + i];
+    double t8 = S[10 * LD + i];
+    double t9 = t8 / 0x1.4000000000000p+3;
+    double t10 = S[5 * LD + i];
+    double t11 = P[20 * PN + PI];
+    double t12 = t10 * t11;
+    double t13 = t4 * t1;
+    double t14 = t5 * t1;
+    double t15 = t4 - t5;
+    double t16 = t15 * t1;
+    double t17 = S[30 * LD + i];
+    double t18 = t17 * t1;
+    double t19 = S[0 * LD + i];
+    double t20 = P[18 * PN + PI];
+    double t21 = t19 * t20;
+    double t22 = t6 * 0x1.ca5dc1a63c1f8p+5;
+    double t23 = t7 * 0x1.ca5dc1a63c1f8p+5;
+    double t24 = t7 - t6;
+    double t25 = t24 * 0x1.ca5dc1a63c1f8p+5;
+    double t26 = S[3 * LD + i];
+    double t27 = P[23 * PN + PI];
+    double t28 = t26 * t27;
+    double t29 = S[31 * LD + i];
+    double t30 = t29 * t1;
+    double t31 = S[6 * LD + i];
+    double t32 = S[7 * LD + i];
+    double t33 = t32 * 0x1.ca5dc1a63c1f8p+5;
+    double t34 = S[21 * LD + i];
+    double t35 = S[22 * LD + i];
+    double t36 = S[26 * LD + i];
+    int b37 = t36 > 0x1.0000000000000p-1;
+    double t38 = S[27 * LD + i];
+    int b39 = t38 > 0x1.0000000000000p-1;
+    double t40 = S[28 * LD + i];
+    int b41 = t40 > 0x1.0000000000000p-1;
+    double t42 = S[29 * LD + i];
+    int b43 = t42 > 0x1.0000000000000p-1;
+    double t44 = S[32 * LD + i];
+    double t45 = t44 * 0x1.999999999999ap-4;
+    OUT[0 * LD + i] = t9;
+    OUT[1 * LD + i] = t12;
+    OUT[2 * LD + i] = t13;
+    OUT[3 * LD + i] = t14;
+    OUT[4 * LD + i] = t16;
+    OUT[5 * LD + i] = t18;
+    OUT[6 * LD + i] = t21;
+    OUT[7 * LD + i] = t22;
+    OUT[8 * LD + i] = t23;
+    OUT[9 * LD + i] = t25;
+    OUT[10 * LD + i] = t28;
+    OUT[11 * LD + i] = t30;
+    OUT[12 * LD + i] = t31;
+    OUT[13 * LD + i] = t33;
+    OUT[14 * LD + i] = t34;
+    OUT[15 * LD + i] = t35;
+    OUT[16 * LD + i] = b37;
+    OUT[17 * LD + i] = b39;
+    OUT[18 * LD + i] = b41;
+    OUT[19 * LD + i] = b43;
+    OUT[20 * LD + i] = t45;
+  }
+  return 0;
+}
+
 #define HEIGHT_NS 33
 #define HEIGHT_NP 72
 #define HEIGHT_ADIM 2
 static int step_height_kernel(const double *P, double *S, const double *NZ,
     double *HI, const double *TG, const double *TAB, const double *A, float *OBS,
-    long N, long ROWS_NZ, long ROWS_HI, long ROWS_TG, const long *ids, long m,
-    long *err_env) {
+    long N, long LD, long PN, long ROWS_NZ, long ROWS_HI, long ROWS_TG,
+    const long *ids, long m, long *err_env) {
   const long ADIM = 2;
   int code = 0;
   for (long j = 0; j < m; j++) {
     long i = ids ? ids[j] : j;
+    long PI = PN == 1 ? 0 : i;
     double a0 = A[i * ADIM];
     double a1 = A[i * ADIM + 1];
     double t1 = a0;
     double t2 = a1;
     double t3 = (-0x1.0000000000000p+0 > t1) ? -0x1.0000000000000p+0 : t1;
     double t4 = (0x1.0000000000000p+0 < t3) ? 0x1.0000000000000p+0 : t3;
-    double t5 = S[8 * N + i];
+    double t5 = S[8 * LD + i];
     double t6 = t4 - t5;
     double t7 = t4 + 0x1.0000000000000p+0;
     double t8 = 0x1.0000000000000p-1 * t7;
     double t9 = (-0x1.0000000000000p+0 > t2) ? -0x1.0000000000000p+0 : t2;
     double t10 = (0x1.0000000000000p+0 < t9) ? 0x1.0000000000000p+0 : t9;
-    double t11 = S[9 * N + i];
+    double t11 = S[9 * LD + i];
     double t12 = t10 - t11;
     double t13 = t6 * t6;
     double t14 = t12 * t12;
     double t15 = t13 + t14;
     double t16 = t15 * 0x1.0000000000000p-3;
-    double t17 = P[25 * N + i];
+    double t17 = P[25 * PN + PI];
     double t18 = t10 * t17;
-    double t19 = S[0 * N + i];
-    double t20 = S[1 * N + i];
-    double t21 = S[2 * N + i];
-    double t22 = S[3 * N + i];
-    double t23 = S[4 * N + i];
-    double t24 = S[5 * N + i];
+    double t19 = S[0 * LD + i];
+    double t20 = S[1 * LD + i];
+    double t21 = S[2 * LD + i];
+    double t22 = S[3 * LD + i];
+    double t23 = S[4 * LD + i];
+    double t24 = S[5 * LD + i];
     int b25 = isfinite(t19);
     if (!(b25)) { code = 1; *err_env = i; return code; }
     int b26 = isfinite(t20);
@@ -1102,23 +1200,23 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     if (!(b30)) { code = 6; *err_env = i; return code; }
     int b31 = t19 > 0x0.0p+0;
     if (!(b31)) { code = 7; *err_env = i; return code; }
-    double t32 = S[18 * N + i];
-    double t33 = S[19 * N + i];
-    double t34 = S[20 * N + i];
-    double t35 = P[17 * N + i];
+    double t32 = S[18 * LD + i];
+    double t33 = S[19 * LD + i];
+    double t34 = S[20 * LD + i];
+    double t35 = P[17 * PN + PI];
     double t36 = t33 - t32;
-    double t37 = P[3 * N + i];
+    double t37 = P[3 * PN + PI];
     double t38 = t8 * t37;
-    double t39 = P[8 * N + i];
+    double t39 = P[8 * PN + PI];
     double t40 = t39 * t36;
-    double t41 = P[9 * N + i];
+    double t41 = P[9 * PN + PI];
     double t42 = t41 * t36;
     double t43 = 0x1.0000000000000p-1 * t35;
     double t44 = t35 / 0x1.8000000000000p+2;
-    double t45 = P[0 * N + i];
+    double t45 = P[0 * PN + PI];
     double t46 = t45 * t23;
     double t47 = (0x0.0p+0 > t46) ? 0x0.0p+0 : t46;
-    double t48 = P[16 * N + i];
+    double t48 = P[16 * PN + PI];
     double t49 = 0x1.0000000000000p+0 + t47;
     double t50 = 0x1.0000000000000p+0 / t49;
     double t51 = t50 * t48;
@@ -1214,17 +1312,17 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t141 = t140 + t32;
     double t142 = t141 - t75;
     double t143 = t18 - t85;
-    double t144 = P[10 * N + i];
+    double t144 = P[10 * PN + PI];
     double t145 = t141 - t144;
-    double t146 = P[11 * N + i];
+    double t146 = P[11 * PN + PI];
     double t147 = -t146;
     double t148 = (t147 > t145) ? t147 : t145;
     double t149 = (t146 < t148) ? t146 : t148;
     double t150 = t149 + t146;
-    double t151 = P[13 * N + i];
+    double t151 = P[13 * PN + PI];
     double t152 = t150 * t151;
     double t153 = t152 * t152;
-    double t154 = P[12 * N + i];
+    double t154 = P[12 * PN + PI];
     double t155 = t153 * t152;
     double t156 = 0x1.0000000000000p-1 * t153;
     double t157 = t156 * t153;
@@ -1233,10 +1331,10 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t160 = (t146 > t145) ? t146 : t145;
     double t161 = t159 + t160;
     double t162 = t161 - t146;
-    double t163 = P[2 * N + i];
+    double t163 = P[2 * PN + PI];
     double t164 = t65 * t142;
     double t165 = t163 + t164;
-    double t166 = P[6 * N + i];
+    double t166 = P[6 * PN + PI];
     double t167 = t166 * t143;
     double t168 = t165 + t167;
     double t169 = t168 + t40;
@@ -1247,11 +1345,11 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t174 = t125 + t173;
     double t175 = t174 * t142;
     double t176 = t115 + t175;
-    double t177 = P[14 * N + i];
+    double t177 = P[14 * PN + PI];
     double t178 = t177 * t162;
     double t179 = t176 + t178;
-    double t180 = P[4 * N + i];
-    double t181 = P[5 * N + i];
+    double t180 = P[4 * PN + PI];
+    double t181 = P[5 * PN + PI];
     double t182 = t138 - t181;
     double t183 = t180 * t182;
     double t184 = 0x1.0000000000000p+0 - t183;
@@ -1268,19 +1366,19 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t195 = t194 - t137;
     double t196 = t195 / t19;
     double t197 = t95 * t142;
-    double t198 = P[7 * N + i];
+    double t198 = P[7 * PN + PI];
     double t199 = t198 * t143;
     double t200 = t197 + t199;
     double t201 = t200 + t42;
     double t202 = t22 - t196;
     double t203 = t105 * t202;
-    double t204 = P[15 * N + i];
+    double t204 = P[15 * PN + PI];
     double t205 = t204 * t22;
     double t206 = t203 + t205;
     double t207 = t45 * t138;
     double t208 = t206 / t207;
     double t209 = t201 + t208;
-    double t210 = P[1 * N + i];
+    double t210 = P[1 * PN + PI];
     double t211 = t210 * t209;
     double t212 = t211 * t139;
     double t213 = t19 * t136;
@@ -1837,21 +1935,21 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     int b764 = isfinite(t754);
     int b765 = b763 & b764;
     if (!(b765)) { code = 8; *err_env = i; return code; }
-    double t766 = S[10 * N + i];
+    double t766 = S[10 * LD + i];
     double t767 = t766 + 0x1.0000000000000p+0;
-    double t768 = P[33 * N + i];
+    double t768 = P[33 * PN + PI];
     double t769 = wig_floordiv(t767, t768);
-    double t770 = P[34 * N + i];
+    double t770 = P[34 * PN + PI];
     double t771 = (t770 < t769) ? t770 : t769;
     long g1 = (long)t771;
     if (!(g1 >= 0 && g1 < ROWS_TG && t771 == (double)g1)) { code = OOB; *err_env = i; return code; }
     double t772 = TG[i * ROWS_TG + g1];
-    double t773 = S[16 * N + i];
+    double t773 = S[16 * LD + i];
     double t774 = t773 * 0x1.0000000000000p+2;
-    double t775 = S[12 * N + i];
-    double t776 = S[13 * N + i];
-    double t777 = S[14 * N + i];
-    double t778 = S[15 * N + i];
+    double t775 = S[12 * LD + i];
+    double t776 = S[13 * LD + i];
+    double t777 = S[14 * LD + i];
+    double t778 = S[15 * LD + i];
     long g2 = (long)t774;
     if (!(g2 >= 0 && g2 < ROWS_NZ && t774 == (double)g2)) { code = OOB; *err_env = i; return code; }
     double t779 = NZ[i * ROWS_NZ + g2];
@@ -1867,61 +1965,61 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     long g5 = (long)t784;
     if (!(g5 >= 0 && g5 < ROWS_NZ && t784 == (double)g5)) { code = OOB; *err_env = i; return code; }
     double t785 = NZ[i * ROWS_NZ + g5];
-    double t786 = P[41 * N + i];
+    double t786 = P[41 * PN + PI];
     double t787 = t786 * t775;
-    double t788 = P[42 * N + i];
+    double t788 = P[42 * PN + PI];
     double t789 = t788 * t776;
     double t790 = t787 + t789;
-    double t791 = P[49 * N + i];
+    double t791 = P[49 * PN + PI];
     double t792 = t791 * t779;
     double t793 = t790 + t792;
-    double t794 = P[43 * N + i];
+    double t794 = P[43 * PN + PI];
     double t795 = t794 * t775;
-    double t796 = P[44 * N + i];
+    double t796 = P[44 * PN + PI];
     double t797 = t796 * t776;
     double t798 = t795 + t797;
-    double t799 = P[50 * N + i];
+    double t799 = P[50 * PN + PI];
     double t800 = t799 * t779;
     double t801 = t798 + t800;
-    double t802 = P[51 * N + i];
+    double t802 = P[51 * PN + PI];
     double t803 = t802 * t781;
     double t804 = t801 + t803;
-    double t805 = P[45 * N + i];
+    double t805 = P[45 * PN + PI];
     double t806 = t805 * t775;
-    double t807 = P[46 * N + i];
+    double t807 = P[46 * PN + PI];
     double t808 = t807 * t776;
     double t809 = t806 + t808;
-    double t810 = P[47 * N + i];
+    double t810 = P[47 * PN + PI];
     double t811 = t810 * t777;
     double t812 = t809 + t811;
-    double t813 = P[52 * N + i];
+    double t813 = P[52 * PN + PI];
     double t814 = t813 * t779;
     double t815 = t812 + t814;
-    double t816 = P[53 * N + i];
+    double t816 = P[53 * PN + PI];
     double t817 = t816 * t781;
     double t818 = t815 + t817;
-    double t819 = P[54 * N + i];
+    double t819 = P[54 * PN + PI];
     double t820 = t819 * t783;
     double t821 = t818 + t820;
-    double t822 = P[48 * N + i];
+    double t822 = P[48 * PN + PI];
     double t823 = t822 * t778;
-    double t824 = P[55 * N + i];
+    double t824 = P[55 * PN + PI];
     double t825 = t824 * t785;
     double t826 = t823 + t825;
-    double t827 = P[56 * N + i];
+    double t827 = P[56 * PN + PI];
     double t828 = t827 * t826;
-    double t829 = S[17 * N + i];
+    double t829 = S[17 * LD + i];
     double t830 = t829 + 0x1.0000000000000p+0;
-    double t831 = P[39 * N + i];
+    double t831 = P[39 * PN + PI];
     int b832 = t830 >= t831;
     double t833 = t830 - t831;
     double t834 = b832 ? t833 : t830;
     long g6 = (long)t834;
     if (!(g6 >= 0 && g6 < ROWS_HI && t834 == (double)g6)) { code = OOB; *err_env = i; return code; }
     HI[i * ROWS_HI + g6] = t821;
-    double t835 = P[36 * N + i];
-    double t836 = P[38 * N + i];
-    double t837 = P[37 * N + i];
+    double t835 = P[36 * PN + PI];
+    double t836 = P[38 * PN + PI];
+    double t837 = P[37 * PN + PI];
     double t838 = t834 - t835;
     int b839 = t838 < 0x0.0p+0;
     double t840 = t838 + t831;
@@ -1939,13 +2037,13 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t848 = HI[i * ROWS_HI + g8];
     double t849 = t837 * t848;
     double t850 = t847 + t849;
-    double t851 = P[35 * N + i];
-    double t852 = P[68 * N + i];
+    double t851 = P[35 * PN + PI];
+    double t852 = P[68 * PN + PI];
     double t853 = t754 - t852;
-    double t854 = P[69 * N + i];
+    double t854 = P[69 * PN + PI];
     double t855 = t853 * t854;
-    double t856 = P[64 * N + i];
-    double t857 = P[65 * N + i];
+    double t856 = P[64 * PN + PI];
+    double t857 = P[65 * PN + PI];
     double t858 = t855 - 0x1.0000000000000p+0;
     double t859 = fabs(t858);
     double t860 = 0x1.0000000000000p+0 - t859;
@@ -1974,50 +2072,50 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t883 = t856 * t876;
     double t884 = t857 * t882;
     double t885 = t883 + t884;
-    double t886 = P[66 * N + i];
+    double t886 = P[66 * PN + PI];
     double t887 = t886 * t870;
     double t888 = t886 * t885;
-    double t889 = P[67 * N + i];
+    double t889 = P[67 * PN + PI];
     double t890 = t889 * t870;
     double t891 = t821 + t887;
     double t892 = t850 + t888;
     double t893 = t828 + t890;
-    double t894 = P[18 * N + i];
-    double t895 = P[19 * N + i];
+    double t894 = P[18 * PN + PI];
+    double t895 = P[19 * PN + PI];
     double t896 = t893 * t895;
     double t897 = t719 + t896;
     double t898 = (0x1.0624dd2f1a9fcp-10 > t897) ? 0x1.0624dd2f1a9fcp-10 : t897;
     double t899 = t898 * t894;
     double t900 = t891 / t899;
     double t901 = t892 / t899;
-    S[8 * N + i] = t4;
-    S[9 * N + i] = t10;
-    S[7 * N + i] = t18;
-    S[6 * N + i] = t8;
-    S[0 * N + i] = t719;
-    S[1 * N + i] = t726;
-    S[2 * N + i] = t733;
-    S[3 * N + i] = t740;
-    S[4 * N + i] = t747;
-    S[5 * N + i] = t754;
-    S[10 * N + i] = t767;
-    S[11 * N + i] = t772;
-    S[12 * N + i] = t793;
-    S[13 * N + i] = t804;
-    S[14 * N + i] = t821;
-    S[15 * N + i] = t826;
+    S[8 * LD + i] = t4;
+    S[9 * LD + i] = t10;
+    S[7 * LD + i] = t18;
+    S[6 * LD + i] = t8;
+    S[0 * LD + i] = t719;
+    S[1 * LD + i] = t726;
+    S[2 * LD + i] = t733;
+    S[3 * LD + i] = t740;
+    S[4 * LD + i] = t747;
+    S[5 * LD + i] = t754;
+    S[10 * LD + i] = t767;
+    S[11 * LD + i] = t772;
+    S[12 * LD + i] = t793;
+    S[13 * LD + i] = t804;
+    S[14 * LD + i] = t821;
+    S[15 * LD + i] = t826;
     double t902 = t773 + 0x1.0000000000000p+0;
-    S[16 * N + i] = t902;
-    S[17 * N + i] = t834;
-    S[21 * N + i] = t891;
-    S[22 * N + i] = t893;
-    S[18 * N + i] = t900;
-    S[19 * N + i] = t901;
-    S[20 * N + i] = t896;
+    S[16 * LD + i] = t902;
+    S[17 * LD + i] = t834;
+    S[21 * LD + i] = t891;
+    S[22 * LD + i] = t893;
+    S[18 * LD + i] = t900;
+    S[19 * LD + i] = t901;
+    S[20 * LD + i] = t896;
     double t903 = t45 * t747;
     double t904 = t903 - t772;
-    double t905 = P[27 * N + i];
-    double t906 = P[28 * N + i];
+    double t905 = P[27 * PN + PI];
+    double t906 = P[28 * PN + PI];
     double t907 = sin(t733);
     double t908 = t905 * t907;
     double t909 = t903 - t908;
@@ -2027,20 +2125,20 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t913 = t733 - t726;
     double t914 = t719 - t181;
     double t915 = t914 / t181;
-    double t916 = P[22 * N + i];
+    double t916 = P[22 * PN + PI];
     double t917 = t740 * t916;
     double t918 = sin(t726);
     double t919 = t719 * t918;
-    double t920 = P[24 * N + i];
+    double t920 = P[24 * PN + PI];
     double t921 = t919 * t920;
     int b922 = t912 <= 0x0.0p+0;
     int b923 = t913 > t144;
-    double t924 = P[29 * N + i];
+    double t924 = P[29 * PN + PI];
     int b925 = t903 > t924;
-    double t926 = P[30 * N + i];
+    double t926 = P[30 * PN + PI];
     int b927 = t719 < t926;
     int b928 = b925 | b927;
-    double t929 = P[31 * N + i];
+    double t929 = P[31 * PN + PI];
     int b930 = t719 > t929;
     int b931 = b928 | b930;
     double t932 = fabs(t726);
@@ -2056,9 +2154,9 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     int b942 = b940 | b941;
     int b943 = b922 | b923;
     int b944 = b943 | b942;
-    double t945 = P[32 * N + i];
+    double t945 = P[32 * PN + PI];
     int b946 = t767 >= t945;
-    double t947 = P[21 * N + i];
+    double t947 = P[21 * PN + PI];
     double t948 = t921 * t947;
     double t949 = t904 * 0x1.4000000000000p+3;
     double t950 = t915 * 0x1.4000000000000p+4;
@@ -2074,26 +2172,26 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t960 = b944 ? -0x1.0000000000000p+0 : t959;
     double t961 = t921 * t947;
     double t962 = fabs(t904);
-    double t963 = P[70 * N + i];
+    double t963 = P[70 * PN + PI];
     int b964 = t962 <= t963;
-    double t965 = S[32 * N + i];
+    double t965 = S[32 * LD + i];
     double t966 = t965 + 0x1.0000000000000p+0;
     double t967 = b964 ? t966 : 0x0.0p+0;
-    S[32 * N + i] = t967;
+    S[32 * LD + i] = t967;
     int b968 = !b944;
     int b969 = b946 & b968;
-    double t970 = P[71 * N + i];
+    double t970 = P[71 * PN + PI];
     int b971 = t967 >= t970;
     int b972 = b969 & b971;
-    S[23 * N + i] = t960;
-    S[24 * N + i] = b944;
-    S[25 * N + i] = b946;
-    S[29 * N + i] = b972;
-    S[26 * N + i] = b922;
-    S[27 * N + i] = b923;
-    S[28 * N + i] = b942;
-    S[30 * N + i] = t912;
-    S[31 * N + i] = t921;
+    S[23 * LD + i] = t960;
+    S[24 * LD + i] = b944;
+    S[25 * LD + i] = b946;
+    S[29 * LD + i] = b972;
+    S[26 * LD + i] = b922;
+    S[27 * LD + i] = b923;
+    S[28 * LD + i] = b942;
+    S[30 * LD + i] = t912;
+    S[31 * LD + i] = t921;
     double t973 = t719 + t896;
     double t974 = t973 - t181;
     double t975 = t974 / t181;
@@ -2109,7 +2207,7 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t985 = t984 * 0x1.4000000000000p+3;
     double t986 = t8 - 0x1.0000000000000p-1;
     double t987 = t986 * 0x1.0000000000000p+1;
-    double t988 = P[26 * N + i];
+    double t988 = P[26 * PN + PI];
     double t989 = t18 * t988;
     { double o = t976; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 0] = (float)o; }
     { double o = t977; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 1] = (float)o; }
@@ -2126,11 +2224,13 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
 }
 
 static int initial_flare_kernel(const double *P, double *S, const double *NZ,
-    double *HI, const double *TG, const double *IN, float *OBS, long N, long ROWS_NZ,
-    long ROWS_HI, long ROWS_TG, const long *ids, long m, long *err_env) {
+    double *HI, const double *TG, const double *IN, float *OBS, long N, long LD,
+    long PN, long ROWS_NZ, long ROWS_HI, long ROWS_TG, const long *ids, long m,
+    long *err_env) {
   int code = 0;
   for (long j = 0; j < m; j++) {
     long i = ids ? ids[j] : j;
+    long PI = PN == 1 ? 0 : i;
     double y0 = IN[j * 8 + 0];
     double y1 = IN[j * 8 + 1];
     double y2 = IN[j * 8 + 2];
@@ -2147,28 +2247,28 @@ static int initial_flare_kernel(const double *P, double *S, const double *NZ,
     double t6 = y5;
     double t7 = thr;
     double t8 = de;
-    S[0 * N + i] = t1;
-    S[1 * N + i] = t2;
-    S[2 * N + i] = t3;
-    S[3 * N + i] = t4;
-    S[4 * N + i] = t5;
-    S[5 * N + i] = t6;
-    S[6 * N + i] = t7;
-    S[7 * N + i] = t8;
+    S[0 * LD + i] = t1;
+    S[1 * LD + i] = t2;
+    S[2 * LD + i] = t3;
+    S[3 * LD + i] = t4;
+    S[4 * LD + i] = t5;
+    S[5 * LD + i] = t6;
+    S[6 * LD + i] = t7;
+    S[7 * LD + i] = t8;
     double t9 = 0x1.0000000000000p+1 * t7;
     double t10 = t9 - 0x1.0000000000000p+0;
-    S[8 * N + i] = t10;
-    double t11 = P[25 * N + i];
+    S[8 * LD + i] = t10;
+    double t11 = P[25 * PN + PI];
     double t12 = t8 / t11;
-    S[9 * N + i] = t12;
-    S[10 * N + i] = 0x0.0p+0;
+    S[9 * LD + i] = t12;
+    S[10 * LD + i] = 0x0.0p+0;
     long g1 = (long)0x0.0p+0;
     if (!(g1 >= 0 && g1 < ROWS_TG && 0x0.0p+0 == (double)g1)) { code = OOB; *err_env = i; return code; }
     double t13 = TG[i * ROWS_TG + g1];
-    S[11 * N + i] = t13;
-    S[32 * N + i] = 0x0.0p+0;
-    S[33 * N + i] = 0x0.0p+0;
-    S[34 * N + i] = 0x0.0p+0;
+    S[11 * LD + i] = t13;
+    S[32 * LD + i] = 0x0.0p+0;
+    S[33 * LD + i] = 0x0.0p+0;
+    S[34 * LD + i] = 0x0.0p+0;
     long g2 = (long)0x0.0p+0;
     if (!(g2 >= 0 && g2 < ROWS_NZ && 0x0.0p+0 == (double)g2)) { code = OOB; *err_env = i; return code; }
     double t14 = NZ[i * ROWS_NZ + g2];
@@ -2181,44 +2281,44 @@ static int initial_flare_kernel(const double *P, double *S, const double *NZ,
     long g5 = (long)0x1.8000000000000p+1;
     if (!(g5 >= 0 && g5 < ROWS_NZ && 0x1.8000000000000p+1 == (double)g5)) { code = OOB; *err_env = i; return code; }
     double t17 = NZ[i * ROWS_NZ + g5];
-    double t18 = P[57 * N + i];
+    double t18 = P[57 * PN + PI];
     double t19 = t18 * t14;
-    double t20 = P[58 * N + i];
+    double t20 = P[58 * PN + PI];
     double t21 = t20 * t14;
-    double t22 = P[59 * N + i];
+    double t22 = P[59 * PN + PI];
     double t23 = t22 * t15;
     double t24 = t21 + t23;
-    double t25 = P[60 * N + i];
+    double t25 = P[60 * PN + PI];
     double t26 = t25 * t14;
-    double t27 = P[61 * N + i];
+    double t27 = P[61 * PN + PI];
     double t28 = t27 * t15;
     double t29 = t26 + t28;
-    double t30 = P[62 * N + i];
+    double t30 = P[62 * PN + PI];
     double t31 = t30 * t16;
     double t32 = t29 + t31;
-    double t33 = P[63 * N + i];
+    double t33 = P[63 * PN + PI];
     double t34 = t33 * t17;
-    double t35 = P[56 * N + i];
+    double t35 = P[56 * PN + PI];
     double t36 = t35 * t34;
-    S[12 * N + i] = t19;
-    S[13 * N + i] = t24;
-    S[14 * N + i] = t32;
-    S[15 * N + i] = t34;
-    S[16 * N + i] = 0x1.0000000000000p+0;
+    S[12 * LD + i] = t19;
+    S[13 * LD + i] = t24;
+    S[14 * LD + i] = t32;
+    S[15 * LD + i] = t34;
+    S[16 * LD + i] = 0x1.0000000000000p+0;
     for (long r = 0; r < ROWS_HI; r++) HI[i * ROWS_HI + r] = t32;
-    S[17 * N + i] = 0x0.0p+0;
-    double t37 = P[38 * N + i];
+    S[17 * LD + i] = 0x0.0p+0;
+    double t37 = P[38 * PN + PI];
     double t38 = t37 * t32;
-    double t39 = P[37 * N + i];
+    double t39 = P[37 * PN + PI];
     double t40 = t39 * t32;
     double t41 = t38 + t40;
-    double t42 = P[35 * N + i];
-    double t43 = P[68 * N + i];
+    double t42 = P[35 * PN + PI];
+    double t43 = P[68 * PN + PI];
     double t44 = t6 - t43;
-    double t45 = P[69 * N + i];
+    double t45 = P[69 * PN + PI];
     double t46 = t44 * t45;
-    double t47 = P[64 * N + i];
-    double t48 = P[65 * N + i];
+    double t47 = P[64 * PN + PI];
+    double t48 = P[65 * PN + PI];
     double t49 = t46 - 0x1.0000000000000p+0;
     double t50 = fabs(t49);
     double t51 = 0x1.0000000000000p+0 - t50;
@@ -2247,32 +2347,32 @@ static int initial_flare_kernel(const double *P, double *S, const double *NZ,
     double t74 = t47 * t67;
     double t75 = t48 * t73;
     double t76 = t74 + t75;
-    double t77 = P[66 * N + i];
+    double t77 = P[66 * PN + PI];
     double t78 = t77 * t61;
     double t79 = t77 * t76;
-    double t80 = P[67 * N + i];
+    double t80 = P[67 * PN + PI];
     double t81 = t80 * t61;
     double t82 = t32 + t78;
     double t83 = t41 + t79;
     double t84 = t36 + t81;
-    S[21 * N + i] = t82;
-    S[22 * N + i] = t84;
-    double t85 = P[18 * N + i];
-    double t86 = P[19 * N + i];
+    S[21 * LD + i] = t82;
+    S[22 * LD + i] = t84;
+    double t85 = P[18 * PN + PI];
+    double t86 = P[19 * PN + PI];
     double t87 = t84 * t86;
     double t88 = t1 + t87;
     double t89 = (0x1.0624dd2f1a9fcp-10 > t88) ? 0x1.0624dd2f1a9fcp-10 : t88;
     double t90 = t89 * t85;
     double t91 = t82 / t90;
     double t92 = t83 / t90;
-    S[18 * N + i] = t91;
-    S[19 * N + i] = t92;
-    S[20 * N + i] = t87;
-    double t93 = P[0 * N + i];
+    S[18 * LD + i] = t91;
+    S[19 * LD + i] = t92;
+    S[20 * LD + i] = t87;
+    double t93 = P[0 * PN + PI];
     double t94 = t93 * t5;
     double t95 = t94 - t13;
-    double t96 = P[27 * N + i];
-    double t97 = P[28 * N + i];
+    double t96 = P[27 * PN + PI];
+    double t97 = P[28 * PN + PI];
     double t98 = sin(t3);
     double t99 = t96 * t98;
     double t100 = t94 - t99;
@@ -2280,24 +2380,24 @@ static int initial_flare_kernel(const double *P, double *S, const double *NZ,
     double t102 = t94 + t101;
     double t103 = (t102 < t100) ? t102 : t100;
     double t104 = t3 - t2;
-    double t105 = P[5 * N + i];
+    double t105 = P[5 * PN + PI];
     double t106 = t1 - t105;
     double t107 = t106 / t105;
-    double t108 = P[22 * N + i];
+    double t108 = P[22 * PN + PI];
     double t109 = t4 * t108;
     double t110 = sin(t2);
     double t111 = t1 * t110;
-    double t112 = P[24 * N + i];
+    double t112 = P[24 * PN + PI];
     double t113 = t111 * t112;
     int b114 = t103 <= 0x0.0p+0;
-    double t115 = P[10 * N + i];
+    double t115 = P[10 * PN + PI];
     int b116 = t104 > t115;
-    double t117 = P[29 * N + i];
+    double t117 = P[29 * PN + PI];
     int b118 = t94 > t117;
-    double t119 = P[30 * N + i];
+    double t119 = P[30 * PN + PI];
     int b120 = t1 < t119;
     int b121 = b118 | b120;
-    double t122 = P[31 * N + i];
+    double t122 = P[31 * PN + PI];
     int b123 = t1 > t122;
     int b124 = b121 | b123;
     double t125 = fabs(t2);
@@ -2311,15 +2411,15 @@ static int initial_flare_kernel(const double *P, double *S, const double *NZ,
     int b133 = b130 | b132;
     int b134 = t104 < -0x1.999999999999ap-3;
     int b135 = b133 | b134;
-    S[23 * N + i] = 0x0.0p+0;
-    S[24 * N + i] = 0;
-    S[25 * N + i] = 0;
-    S[29 * N + i] = 0;
-    S[26 * N + i] = b114;
-    S[27 * N + i] = b116;
-    S[28 * N + i] = b135;
-    S[30 * N + i] = t103;
-    S[31 * N + i] = t113;
+    S[23 * LD + i] = 0x0.0p+0;
+    S[24 * LD + i] = 0;
+    S[25 * LD + i] = 0;
+    S[29 * LD + i] = 0;
+    S[26 * LD + i] = b114;
+    S[27 * LD + i] = b116;
+    S[28 * LD + i] = b135;
+    S[30 * LD + i] = t103;
+    S[31 * LD + i] = t113;
     double t136 = t1 + t87;
     double t137 = t136 - t105;
     double t138 = t137 / t105;
@@ -2335,7 +2435,7 @@ static int initial_flare_kernel(const double *P, double *S, const double *NZ,
     double t148 = t147 * 0x1.4000000000000p+3;
     double t149 = t7 - 0x1.0000000000000p-1;
     double t150 = t149 * 0x1.0000000000000p+1;
-    double t151 = P[26 * N + i];
+    double t151 = P[26 * PN + PI];
     double t152 = t8 * t151;
     { double o = t139; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 0] = (float)o; }
     { double o = t140; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 1] = (float)o; }
@@ -2351,43 +2451,126 @@ static int initial_flare_kernel(const double *P, double *S, const double *NZ,
   return 0;
 }
 
+#define FLARE_NINFO 23
+static int info_flare_kernel(const double *P, const double *S, double *OUT, long N,
+                              long LD, long PN) {
+  int code = 0;
+  (void)code;
+  for (long i = 0; i < N; i++) {
+    long PI = PN == 1 ? 0 : i;
+    double t1 = P[21 * PN + PI];
+    double t2 = S[4 * LD + i];
+    double t3 = P[0 * PN + PI];
+    double t4 = t2 * t3;
+    double t5 = S[11 * LD + i];
+    double t6 = S[1 * LD + i];
+    double t7 = S[2 * LD + i];
+    double t8 = S[10 * LD + i];
+    double t9 = t8 / 0x1.4000000000000p+3;
+    double t10 = S[5 * LD + i];
+    double t11 = P[20 * PN + PI];
+    double t12 = t10 * t11;
+    double t13 = t4 * t1;
+    double t14 = t5 * t1;
+    double t15 = t4 - t5;
+    double t16 = t15 * t1;
+    double t17 = S[30 * LD + i];
+    double t18 = t17 * t1;
+    double t19 = S[0 * LD + i];
+    double t20 = P[18 * PN + PI];
+    double t21 = t19 * t20;
+    double t22 = t6 * 0x1.ca5dc1a63c1f8p+5;
+    double t23 = t7 * 0x1.ca5dc1a63c1f8p+5;
+    double t24 = t7 - t6;
+    double t25 = t24 * 0x1.ca5dc1a63c1f8p+5;
+    double t26 = S[3 * LD + i];
+    double t27 = P[23 * PN + PI];
+    double t28 = t26 * t27;
+    double t29 = S[31 * LD + i];
+    double t30 = t29 * t1;
+    double t31 = S[6 * LD + i];
+    double t32 = S[7 * LD + i];
+    double t33 = t32 * 0x1.ca5dc1a63c1f8p+5;
+    double t34 = S[21 * LD + i];
+    double t35 = S[22 * LD + i];
+    double t36 = S[26 * LD + i];
+    int b37 = t36 > 0x1.0000000000000p-1;
+    double t38 = S[27 * LD + i];
+    int b39 = t38 > 0x1.0000000000000p-1;
+    double t40 = S[28 * LD + i];
+    int b41 = t40 > 0x1.0000000000000p-1;
+    double t42 = S[29 * LD + i];
+    int b43 = t42 > 0x1.0000000000000p-1;
+    double t44 = S[32 * LD + i];
+    int b45 = t44 > 0x1.0000000000000p-1;
+    double t46 = S[33 * LD + i];
+    double t47 = S[34 * LD + i];
+    int b48 = t47 > 0x1.0000000000000p-1;
+    OUT[0 * LD + i] = t9;
+    OUT[1 * LD + i] = t12;
+    OUT[2 * LD + i] = t13;
+    OUT[3 * LD + i] = t14;
+    OUT[4 * LD + i] = t16;
+    OUT[5 * LD + i] = t18;
+    OUT[6 * LD + i] = t21;
+    OUT[7 * LD + i] = t22;
+    OUT[8 * LD + i] = t23;
+    OUT[9 * LD + i] = t25;
+    OUT[10 * LD + i] = t28;
+    OUT[11 * LD + i] = t30;
+    OUT[12 * LD + i] = t31;
+    OUT[13 * LD + i] = t33;
+    OUT[14 * LD + i] = t34;
+    OUT[15 * LD + i] = t35;
+    OUT[16 * LD + i] = b37;
+    OUT[17 * LD + i] = b39;
+    OUT[18 * LD + i] = b41;
+    OUT[19 * LD + i] = b43;
+    OUT[20 * LD + i] = b45;
+    OUT[21 * LD + i] = t46;
+    OUT[22 * LD + i] = b48;
+  }
+  return 0;
+}
+
 #define FLARE_NS 35
 #define FLARE_NP 73
 #define FLARE_ADIM 2
 static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double *HI, const double *TG, const double *TAB, const double *A, float *OBS,
-    long N, long ROWS_NZ, long ROWS_HI, long ROWS_TG, const long *ids, long m,
-    long *err_env) {
+    long N, long LD, long PN, long ROWS_NZ, long ROWS_HI, long ROWS_TG,
+    const long *ids, long m, long *err_env) {
   const long ADIM = 2;
   int code = 0;
   for (long j = 0; j < m; j++) {
     long i = ids ? ids[j] : j;
+    long PI = PN == 1 ? 0 : i;
     double a0 = A[i * ADIM];
     double a1 = A[i * ADIM + 1];
     double t1 = a0;
     double t2 = a1;
     double t3 = (-0x1.0000000000000p+0 > t1) ? -0x1.0000000000000p+0 : t1;
     double t4 = (0x1.0000000000000p+0 < t3) ? 0x1.0000000000000p+0 : t3;
-    double t5 = S[8 * N + i];
+    double t5 = S[8 * LD + i];
     double t6 = t4 - t5;
     double t7 = t4 + 0x1.0000000000000p+0;
     double t8 = 0x1.0000000000000p-1 * t7;
     double t9 = (-0x1.0000000000000p+0 > t2) ? -0x1.0000000000000p+0 : t2;
     double t10 = (0x1.0000000000000p+0 < t9) ? 0x1.0000000000000p+0 : t9;
-    double t11 = S[9 * N + i];
+    double t11 = S[9 * LD + i];
     double t12 = t10 - t11;
     double t13 = t6 * t6;
     double t14 = t12 * t12;
     double t15 = t13 + t14;
     double t16 = t15 * 0x1.0000000000000p-3;
-    double t17 = P[25 * N + i];
+    double t17 = P[25 * PN + PI];
     double t18 = t10 * t17;
-    double t19 = S[0 * N + i];
-    double t20 = S[1 * N + i];
-    double t21 = S[2 * N + i];
-    double t22 = S[3 * N + i];
-    double t23 = S[4 * N + i];
-    double t24 = S[5 * N + i];
+    double t19 = S[0 * LD + i];
+    double t20 = S[1 * LD + i];
+    double t21 = S[2 * LD + i];
+    double t22 = S[3 * LD + i];
+    double t23 = S[4 * LD + i];
+    double t24 = S[5 * LD + i];
     int b25 = isfinite(t19);
     if (!(b25)) { code = 1; *err_env = i; return code; }
     int b26 = isfinite(t20);
@@ -2402,23 +2585,23 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     if (!(b30)) { code = 6; *err_env = i; return code; }
     int b31 = t19 > 0x0.0p+0;
     if (!(b31)) { code = 7; *err_env = i; return code; }
-    double t32 = S[18 * N + i];
-    double t33 = S[19 * N + i];
-    double t34 = S[20 * N + i];
-    double t35 = P[17 * N + i];
+    double t32 = S[18 * LD + i];
+    double t33 = S[19 * LD + i];
+    double t34 = S[20 * LD + i];
+    double t35 = P[17 * PN + PI];
     double t36 = t33 - t32;
-    double t37 = P[3 * N + i];
+    double t37 = P[3 * PN + PI];
     double t38 = t8 * t37;
-    double t39 = P[8 * N + i];
+    double t39 = P[8 * PN + PI];
     double t40 = t39 * t36;
-    double t41 = P[9 * N + i];
+    double t41 = P[9 * PN + PI];
     double t42 = t41 * t36;
     double t43 = 0x1.0000000000000p-1 * t35;
     double t44 = t35 / 0x1.8000000000000p+2;
-    double t45 = P[0 * N + i];
+    double t45 = P[0 * PN + PI];
     double t46 = t45 * t23;
     double t47 = (0x0.0p+0 > t46) ? 0x0.0p+0 : t46;
-    double t48 = P[16 * N + i];
+    double t48 = P[16 * PN + PI];
     double t49 = 0x1.0000000000000p+0 + t47;
     double t50 = 0x1.0000000000000p+0 / t49;
     double t51 = t50 * t48;
@@ -2514,17 +2697,17 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t141 = t140 + t32;
     double t142 = t141 - t75;
     double t143 = t18 - t85;
-    double t144 = P[10 * N + i];
+    double t144 = P[10 * PN + PI];
     double t145 = t141 - t144;
-    double t146 = P[11 * N + i];
+    double t146 = P[11 * PN + PI];
     double t147 = -t146;
     double t148 = (t147 > t145) ? t147 : t145;
     double t149 = (t146 < t148) ? t146 : t148;
     double t150 = t149 + t146;
-    double t151 = P[13 * N + i];
+    double t151 = P[13 * PN + PI];
     double t152 = t150 * t151;
     double t153 = t152 * t152;
-    double t154 = P[12 * N + i];
+    double t154 = P[12 * PN + PI];
     double t155 = t153 * t152;
     double t156 = 0x1.0000000000000p-1 * t153;
     double t157 = t156 * t153;
@@ -2533,10 +2716,10 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t160 = (t146 > t145) ? t146 : t145;
     double t161 = t159 + t160;
     double t162 = t161 - t146;
-    double t163 = P[2 * N + i];
+    double t163 = P[2 * PN + PI];
     double t164 = t65 * t142;
     double t165 = t163 + t164;
-    double t166 = P[6 * N + i];
+    double t166 = P[6 * PN + PI];
     double t167 = t166 * t143;
     double t168 = t165 + t167;
     double t169 = t168 + t40;
@@ -2547,11 +2730,11 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t174 = t125 + t173;
     double t175 = t174 * t142;
     double t176 = t115 + t175;
-    double t177 = P[14 * N + i];
+    double t177 = P[14 * PN + PI];
     double t178 = t177 * t162;
     double t179 = t176 + t178;
-    double t180 = P[4 * N + i];
-    double t181 = P[5 * N + i];
+    double t180 = P[4 * PN + PI];
+    double t181 = P[5 * PN + PI];
     double t182 = t138 - t181;
     double t183 = t180 * t182;
     double t184 = 0x1.0000000000000p+0 - t183;
@@ -2568,19 +2751,19 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t195 = t194 - t137;
     double t196 = t195 / t19;
     double t197 = t95 * t142;
-    double t198 = P[7 * N + i];
+    double t198 = P[7 * PN + PI];
     double t199 = t198 * t143;
     double t200 = t197 + t199;
     double t201 = t200 + t42;
     double t202 = t22 - t196;
     double t203 = t105 * t202;
-    double t204 = P[15 * N + i];
+    double t204 = P[15 * PN + PI];
     double t205 = t204 * t22;
     double t206 = t203 + t205;
     double t207 = t45 * t138;
     double t208 = t206 / t207;
     double t209 = t201 + t208;
-    double t210 = P[1 * N + i];
+    double t210 = P[1 * PN + PI];
     double t211 = t210 * t209;
     double t212 = t211 * t139;
     double t213 = t19 * t136;
@@ -3137,21 +3320,21 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     int b764 = isfinite(t754);
     int b765 = b763 & b764;
     if (!(b765)) { code = 8; *err_env = i; return code; }
-    double t766 = S[10 * N + i];
+    double t766 = S[10 * LD + i];
     double t767 = t766 + 0x1.0000000000000p+0;
-    double t768 = P[33 * N + i];
+    double t768 = P[33 * PN + PI];
     double t769 = wig_floordiv(t767, t768);
-    double t770 = P[34 * N + i];
+    double t770 = P[34 * PN + PI];
     double t771 = (t770 < t769) ? t770 : t769;
     long g1 = (long)t771;
     if (!(g1 >= 0 && g1 < ROWS_TG && t771 == (double)g1)) { code = OOB; *err_env = i; return code; }
     double t772 = TG[i * ROWS_TG + g1];
-    double t773 = S[16 * N + i];
+    double t773 = S[16 * LD + i];
     double t774 = t773 * 0x1.0000000000000p+2;
-    double t775 = S[12 * N + i];
-    double t776 = S[13 * N + i];
-    double t777 = S[14 * N + i];
-    double t778 = S[15 * N + i];
+    double t775 = S[12 * LD + i];
+    double t776 = S[13 * LD + i];
+    double t777 = S[14 * LD + i];
+    double t778 = S[15 * LD + i];
     long g2 = (long)t774;
     if (!(g2 >= 0 && g2 < ROWS_NZ && t774 == (double)g2)) { code = OOB; *err_env = i; return code; }
     double t779 = NZ[i * ROWS_NZ + g2];
@@ -3167,61 +3350,61 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     long g5 = (long)t784;
     if (!(g5 >= 0 && g5 < ROWS_NZ && t784 == (double)g5)) { code = OOB; *err_env = i; return code; }
     double t785 = NZ[i * ROWS_NZ + g5];
-    double t786 = P[41 * N + i];
+    double t786 = P[41 * PN + PI];
     double t787 = t786 * t775;
-    double t788 = P[42 * N + i];
+    double t788 = P[42 * PN + PI];
     double t789 = t788 * t776;
     double t790 = t787 + t789;
-    double t791 = P[49 * N + i];
+    double t791 = P[49 * PN + PI];
     double t792 = t791 * t779;
     double t793 = t790 + t792;
-    double t794 = P[43 * N + i];
+    double t794 = P[43 * PN + PI];
     double t795 = t794 * t775;
-    double t796 = P[44 * N + i];
+    double t796 = P[44 * PN + PI];
     double t797 = t796 * t776;
     double t798 = t795 + t797;
-    double t799 = P[50 * N + i];
+    double t799 = P[50 * PN + PI];
     double t800 = t799 * t779;
     double t801 = t798 + t800;
-    double t802 = P[51 * N + i];
+    double t802 = P[51 * PN + PI];
     double t803 = t802 * t781;
     double t804 = t801 + t803;
-    double t805 = P[45 * N + i];
+    double t805 = P[45 * PN + PI];
     double t806 = t805 * t775;
-    double t807 = P[46 * N + i];
+    double t807 = P[46 * PN + PI];
     double t808 = t807 * t776;
     double t809 = t806 + t808;
-    double t810 = P[47 * N + i];
+    double t810 = P[47 * PN + PI];
     double t811 = t810 * t777;
     double t812 = t809 + t811;
-    double t813 = P[52 * N + i];
+    double t813 = P[52 * PN + PI];
     double t814 = t813 * t779;
     double t815 = t812 + t814;
-    double t816 = P[53 * N + i];
+    double t816 = P[53 * PN + PI];
     double t817 = t816 * t781;
     double t818 = t815 + t817;
-    double t819 = P[54 * N + i];
+    double t819 = P[54 * PN + PI];
     double t820 = t819 * t783;
     double t821 = t818 + t820;
-    double t822 = P[48 * N + i];
+    double t822 = P[48 * PN + PI];
     double t823 = t822 * t778;
-    double t824 = P[55 * N + i];
+    double t824 = P[55 * PN + PI];
     double t825 = t824 * t785;
     double t826 = t823 + t825;
-    double t827 = P[56 * N + i];
+    double t827 = P[56 * PN + PI];
     double t828 = t827 * t826;
-    double t829 = S[17 * N + i];
+    double t829 = S[17 * LD + i];
     double t830 = t829 + 0x1.0000000000000p+0;
-    double t831 = P[39 * N + i];
+    double t831 = P[39 * PN + PI];
     int b832 = t830 >= t831;
     double t833 = t830 - t831;
     double t834 = b832 ? t833 : t830;
     long g6 = (long)t834;
     if (!(g6 >= 0 && g6 < ROWS_HI && t834 == (double)g6)) { code = OOB; *err_env = i; return code; }
     HI[i * ROWS_HI + g6] = t821;
-    double t835 = P[36 * N + i];
-    double t836 = P[38 * N + i];
-    double t837 = P[37 * N + i];
+    double t835 = P[36 * PN + PI];
+    double t836 = P[38 * PN + PI];
+    double t837 = P[37 * PN + PI];
     double t838 = t834 - t835;
     int b839 = t838 < 0x0.0p+0;
     double t840 = t838 + t831;
@@ -3239,13 +3422,13 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t848 = HI[i * ROWS_HI + g8];
     double t849 = t837 * t848;
     double t850 = t847 + t849;
-    double t851 = P[35 * N + i];
-    double t852 = P[68 * N + i];
+    double t851 = P[35 * PN + PI];
+    double t852 = P[68 * PN + PI];
     double t853 = t754 - t852;
-    double t854 = P[69 * N + i];
+    double t854 = P[69 * PN + PI];
     double t855 = t853 * t854;
-    double t856 = P[64 * N + i];
-    double t857 = P[65 * N + i];
+    double t856 = P[64 * PN + PI];
+    double t857 = P[65 * PN + PI];
     double t858 = t855 - 0x1.0000000000000p+0;
     double t859 = fabs(t858);
     double t860 = 0x1.0000000000000p+0 - t859;
@@ -3274,50 +3457,50 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t883 = t856 * t876;
     double t884 = t857 * t882;
     double t885 = t883 + t884;
-    double t886 = P[66 * N + i];
+    double t886 = P[66 * PN + PI];
     double t887 = t886 * t870;
     double t888 = t886 * t885;
-    double t889 = P[67 * N + i];
+    double t889 = P[67 * PN + PI];
     double t890 = t889 * t870;
     double t891 = t821 + t887;
     double t892 = t850 + t888;
     double t893 = t828 + t890;
-    double t894 = P[18 * N + i];
-    double t895 = P[19 * N + i];
+    double t894 = P[18 * PN + PI];
+    double t895 = P[19 * PN + PI];
     double t896 = t893 * t895;
     double t897 = t719 + t896;
     double t898 = (0x1.0624dd2f1a9fcp-10 > t897) ? 0x1.0624dd2f1a9fcp-10 : t897;
     double t899 = t898 * t894;
     double t900 = t891 / t899;
     double t901 = t892 / t899;
-    S[8 * N + i] = t4;
-    S[9 * N + i] = t10;
-    S[7 * N + i] = t18;
-    S[6 * N + i] = t8;
-    S[0 * N + i] = t719;
-    S[1 * N + i] = t726;
-    S[2 * N + i] = t733;
-    S[3 * N + i] = t740;
-    S[4 * N + i] = t747;
-    S[5 * N + i] = t754;
-    S[10 * N + i] = t767;
-    S[11 * N + i] = t772;
-    S[12 * N + i] = t793;
-    S[13 * N + i] = t804;
-    S[14 * N + i] = t821;
-    S[15 * N + i] = t826;
+    S[8 * LD + i] = t4;
+    S[9 * LD + i] = t10;
+    S[7 * LD + i] = t18;
+    S[6 * LD + i] = t8;
+    S[0 * LD + i] = t719;
+    S[1 * LD + i] = t726;
+    S[2 * LD + i] = t733;
+    S[3 * LD + i] = t740;
+    S[4 * LD + i] = t747;
+    S[5 * LD + i] = t754;
+    S[10 * LD + i] = t767;
+    S[11 * LD + i] = t772;
+    S[12 * LD + i] = t793;
+    S[13 * LD + i] = t804;
+    S[14 * LD + i] = t821;
+    S[15 * LD + i] = t826;
     double t902 = t773 + 0x1.0000000000000p+0;
-    S[16 * N + i] = t902;
-    S[17 * N + i] = t834;
-    S[21 * N + i] = t891;
-    S[22 * N + i] = t893;
-    S[18 * N + i] = t900;
-    S[19 * N + i] = t901;
-    S[20 * N + i] = t896;
+    S[16 * LD + i] = t902;
+    S[17 * LD + i] = t834;
+    S[21 * LD + i] = t891;
+    S[22 * LD + i] = t893;
+    S[18 * LD + i] = t900;
+    S[19 * LD + i] = t901;
+    S[20 * LD + i] = t896;
     double t903 = t45 * t747;
     double t904 = t903 - t772;
-    double t905 = P[27 * N + i];
-    double t906 = P[28 * N + i];
+    double t905 = P[27 * PN + PI];
+    double t906 = P[28 * PN + PI];
     double t907 = sin(t733);
     double t908 = t905 * t907;
     double t909 = t903 - t908;
@@ -3327,20 +3510,20 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t913 = t733 - t726;
     double t914 = t719 - t181;
     double t915 = t914 / t181;
-    double t916 = P[22 * N + i];
+    double t916 = P[22 * PN + PI];
     double t917 = t740 * t916;
     double t918 = sin(t726);
     double t919 = t719 * t918;
-    double t920 = P[24 * N + i];
+    double t920 = P[24 * PN + PI];
     double t921 = t919 * t920;
     int b922 = t912 <= 0x0.0p+0;
     int b923 = t913 > t144;
-    double t924 = P[29 * N + i];
+    double t924 = P[29 * PN + PI];
     int b925 = t903 > t924;
-    double t926 = P[30 * N + i];
+    double t926 = P[30 * PN + PI];
     int b927 = t719 < t926;
     int b928 = b925 | b927;
-    double t929 = P[31 * N + i];
+    double t929 = P[31 * PN + PI];
     int b930 = t719 > t929;
     int b931 = b928 | b930;
     double t932 = fabs(t726);
@@ -3356,15 +3539,15 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     int b942 = b940 | b941;
     int b943 = b922 | b923;
     int b944 = b943 | b942;
-    double t945 = P[32 * N + i];
+    double t945 = P[32 * PN + PI];
     int b946 = t767 >= t945;
-    double t947 = P[21 * N + i];
+    double t947 = P[21 * PN + PI];
     double t948 = t921 * t947;
     double t949 = -t948;
-    double t950 = P[71 * N + i];
+    double t950 = P[71 * PN + PI];
     double t951 = t949 - t950;
     double t952 = (0x0.0p+0 > t951) ? 0x0.0p+0 : t951;
-    double t953 = P[72 * N + i];
+    double t953 = P[72 * PN + PI];
     double t954 = t952 * t953;
     double t955 = (0x1.0000000000000p+0 < t954) ? 0x1.0000000000000p+0 : t954;
     double t956 = fabs(t904);
@@ -3380,23 +3563,23 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t966 = b944 ? -0x1.0000000000000p+0 : t965;
     double t967 = t921 * t947;
     double t968 = fabs(t904);
-    double t969 = P[70 * N + i];
+    double t969 = P[70 * PN + PI];
     int b970 = t968 <= t969;
-    double t971 = S[32 * N + i];
+    double t971 = S[32 * LD + i];
     int b972 = t971 < 0x1.0000000000000p-1;
     int b973 = b972 & b970;
     double t974 = -t967;
-    double t975 = S[33 * N + i];
+    double t975 = S[33 * LD + i];
     double t976 = b973 ? t974 : t975;
     double t977 = b973 ? 0x1.0000000000000p+0 : t971;
     int b978 = t977 > 0x1.0000000000000p-1;
     int b979 = !b970;
     int b980 = b978 & b979;
-    double t981 = S[34 * N + i];
+    double t981 = S[34 * LD + i];
     double t982 = b980 ? 0x1.0000000000000p+0 : t981;
-    S[32 * N + i] = t977;
-    S[33 * N + i] = t976;
-    S[34 * N + i] = t982;
+    S[32 * LD + i] = t977;
+    S[33 * LD + i] = t976;
+    S[34 * LD + i] = t982;
     int b983 = !b944;
     int b984 = b946 & b983;
     int b985 = t977 > 0x1.0000000000000p-1;
@@ -3405,15 +3588,15 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     int b988 = b986 & b987;
     int b989 = t982 < 0x1.0000000000000p-1;
     int b990 = b988 & b989;
-    S[23 * N + i] = t966;
-    S[24 * N + i] = b944;
-    S[25 * N + i] = b946;
-    S[29 * N + i] = b990;
-    S[26 * N + i] = b922;
-    S[27 * N + i] = b923;
-    S[28 * N + i] = b942;
-    S[30 * N + i] = t912;
-    S[31 * N + i] = t921;
+    S[23 * LD + i] = t966;
+    S[24 * LD + i] = b944;
+    S[25 * LD + i] = b946;
+    S[29 * LD + i] = b990;
+    S[26 * LD + i] = b922;
+    S[27 * LD + i] = b923;
+    S[28 * LD + i] = b942;
+    S[30 * LD + i] = t912;
+    S[31 * LD + i] = t921;
     double t991 = t719 + t896;
     double t992 = t991 - t181;
     double t993 = t992 / t181;
@@ -3429,7 +3612,7 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t1003 = t1002 * 0x1.4000000000000p+3;
     double t1004 = t8 - 0x1.0000000000000p-1;
     double t1005 = t1004 * 0x1.0000000000000p+1;
-    double t1006 = P[26 * N + i];
+    double t1006 = P[26 * PN + PI];
     double t1007 = t18 * t1006;
     { double o = t994; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 0] = (float)o; }
     { double o = t995; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 1] = (float)o; }
@@ -3446,11 +3629,13 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
 }
 
 static int initial_thrust_altitude_kernel(const double *P, double *S, const double *NZ,
-    double *HI, const double *TG, const double *IN, float *OBS, long N, long ROWS_NZ,
-    long ROWS_HI, long ROWS_TG, const long *ids, long m, long *err_env) {
+    double *HI, const double *TG, const double *IN, float *OBS, long N, long LD,
+    long PN, long ROWS_NZ, long ROWS_HI, long ROWS_TG, const long *ids, long m,
+    long *err_env) {
   int code = 0;
   for (long j = 0; j < m; j++) {
     long i = ids ? ids[j] : j;
+    long PI = PN == 1 ? 0 : i;
     double y0 = IN[j * 8 + 0];
     double y1 = IN[j * 8 + 1];
     double y2 = IN[j * 8 + 2];
@@ -3467,26 +3652,26 @@ static int initial_thrust_altitude_kernel(const double *P, double *S, const doub
     double t6 = y5;
     double t7 = thr;
     double t8 = de;
-    S[0 * N + i] = t1;
-    S[1 * N + i] = t2;
-    S[2 * N + i] = t3;
-    S[3 * N + i] = t4;
-    S[4 * N + i] = t5;
-    S[5 * N + i] = t6;
-    S[6 * N + i] = t7;
-    S[7 * N + i] = t8;
+    S[0 * LD + i] = t1;
+    S[1 * LD + i] = t2;
+    S[2 * LD + i] = t3;
+    S[3 * LD + i] = t4;
+    S[4 * LD + i] = t5;
+    S[5 * LD + i] = t6;
+    S[6 * LD + i] = t7;
+    S[7 * LD + i] = t8;
     double t9 = 0x1.0000000000000p+1 * t7;
     double t10 = t9 - 0x1.0000000000000p+0;
-    S[8 * N + i] = t10;
-    double t11 = P[25 * N + i];
+    S[8 * LD + i] = t10;
+    double t11 = P[25 * PN + PI];
     double t12 = t8 / t11;
-    S[9 * N + i] = t12;
-    S[10 * N + i] = 0x0.0p+0;
+    S[9 * LD + i] = t12;
+    S[10 * LD + i] = 0x0.0p+0;
     long g1 = (long)0x0.0p+0;
     if (!(g1 >= 0 && g1 < ROWS_TG && 0x0.0p+0 == (double)g1)) { code = OOB; *err_env = i; return code; }
     double t13 = TG[i * ROWS_TG + g1];
-    S[11 * N + i] = t13;
-    S[32 * N + i] = 0x0.0p+0;
+    S[11 * LD + i] = t13;
+    S[32 * LD + i] = 0x0.0p+0;
     long g2 = (long)0x0.0p+0;
     if (!(g2 >= 0 && g2 < ROWS_NZ && 0x0.0p+0 == (double)g2)) { code = OOB; *err_env = i; return code; }
     double t14 = NZ[i * ROWS_NZ + g2];
@@ -3499,44 +3684,44 @@ static int initial_thrust_altitude_kernel(const double *P, double *S, const doub
     long g5 = (long)0x1.8000000000000p+1;
     if (!(g5 >= 0 && g5 < ROWS_NZ && 0x1.8000000000000p+1 == (double)g5)) { code = OOB; *err_env = i; return code; }
     double t17 = NZ[i * ROWS_NZ + g5];
-    double t18 = P[57 * N + i];
+    double t18 = P[57 * PN + PI];
     double t19 = t18 * t14;
-    double t20 = P[58 * N + i];
+    double t20 = P[58 * PN + PI];
     double t21 = t20 * t14;
-    double t22 = P[59 * N + i];
+    double t22 = P[59 * PN + PI];
     double t23 = t22 * t15;
     double t24 = t21 + t23;
-    double t25 = P[60 * N + i];
+    double t25 = P[60 * PN + PI];
     double t26 = t25 * t14;
-    double t27 = P[61 * N + i];
+    double t27 = P[61 * PN + PI];
     double t28 = t27 * t15;
     double t29 = t26 + t28;
-    double t30 = P[62 * N + i];
+    double t30 = P[62 * PN + PI];
     double t31 = t30 * t16;
     double t32 = t29 + t31;
-    double t33 = P[63 * N + i];
+    double t33 = P[63 * PN + PI];
     double t34 = t33 * t17;
-    double t35 = P[56 * N + i];
+    double t35 = P[56 * PN + PI];
     double t36 = t35 * t34;
-    S[12 * N + i] = t19;
-    S[13 * N + i] = t24;
-    S[14 * N + i] = t32;
-    S[15 * N + i] = t34;
-    S[16 * N + i] = 0x1.0000000000000p+0;
+    S[12 * LD + i] = t19;
+    S[13 * LD + i] = t24;
+    S[14 * LD + i] = t32;
+    S[15 * LD + i] = t34;
+    S[16 * LD + i] = 0x1.0000000000000p+0;
     for (long r = 0; r < ROWS_HI; r++) HI[i * ROWS_HI + r] = t32;
-    S[17 * N + i] = 0x0.0p+0;
-    double t37 = P[38 * N + i];
+    S[17 * LD + i] = 0x0.0p+0;
+    double t37 = P[38 * PN + PI];
     double t38 = t37 * t32;
-    double t39 = P[37 * N + i];
+    double t39 = P[37 * PN + PI];
     double t40 = t39 * t32;
     double t41 = t38 + t40;
-    double t42 = P[35 * N + i];
-    double t43 = P[68 * N + i];
+    double t42 = P[35 * PN + PI];
+    double t43 = P[68 * PN + PI];
     double t44 = t6 - t43;
-    double t45 = P[69 * N + i];
+    double t45 = P[69 * PN + PI];
     double t46 = t44 * t45;
-    double t47 = P[64 * N + i];
-    double t48 = P[65 * N + i];
+    double t47 = P[64 * PN + PI];
+    double t48 = P[65 * PN + PI];
     double t49 = t46 - 0x1.0000000000000p+0;
     double t50 = fabs(t49);
     double t51 = 0x1.0000000000000p+0 - t50;
@@ -3565,32 +3750,32 @@ static int initial_thrust_altitude_kernel(const double *P, double *S, const doub
     double t74 = t47 * t67;
     double t75 = t48 * t73;
     double t76 = t74 + t75;
-    double t77 = P[66 * N + i];
+    double t77 = P[66 * PN + PI];
     double t78 = t77 * t61;
     double t79 = t77 * t76;
-    double t80 = P[67 * N + i];
+    double t80 = P[67 * PN + PI];
     double t81 = t80 * t61;
     double t82 = t32 + t78;
     double t83 = t41 + t79;
     double t84 = t36 + t81;
-    S[21 * N + i] = t82;
-    S[22 * N + i] = t84;
-    double t85 = P[18 * N + i];
-    double t86 = P[19 * N + i];
+    S[21 * LD + i] = t82;
+    S[22 * LD + i] = t84;
+    double t85 = P[18 * PN + PI];
+    double t86 = P[19 * PN + PI];
     double t87 = t84 * t86;
     double t88 = t1 + t87;
     double t89 = (0x1.0624dd2f1a9fcp-10 > t88) ? 0x1.0624dd2f1a9fcp-10 : t88;
     double t90 = t89 * t85;
     double t91 = t82 / t90;
     double t92 = t83 / t90;
-    S[18 * N + i] = t91;
-    S[19 * N + i] = t92;
-    S[20 * N + i] = t87;
-    double t93 = P[0 * N + i];
+    S[18 * LD + i] = t91;
+    S[19 * LD + i] = t92;
+    S[20 * LD + i] = t87;
+    double t93 = P[0 * PN + PI];
     double t94 = t93 * t5;
     double t95 = t94 - t13;
-    double t96 = P[27 * N + i];
-    double t97 = P[28 * N + i];
+    double t96 = P[27 * PN + PI];
+    double t97 = P[28 * PN + PI];
     double t98 = sin(t3);
     double t99 = t96 * t98;
     double t100 = t94 - t99;
@@ -3598,24 +3783,24 @@ static int initial_thrust_altitude_kernel(const double *P, double *S, const doub
     double t102 = t94 + t101;
     double t103 = (t102 < t100) ? t102 : t100;
     double t104 = t3 - t2;
-    double t105 = P[5 * N + i];
+    double t105 = P[5 * PN + PI];
     double t106 = t1 - t105;
     double t107 = t106 / t105;
-    double t108 = P[22 * N + i];
+    double t108 = P[22 * PN + PI];
     double t109 = t4 * t108;
     double t110 = sin(t2);
     double t111 = t1 * t110;
-    double t112 = P[24 * N + i];
+    double t112 = P[24 * PN + PI];
     double t113 = t111 * t112;
     int b114 = t103 <= 0x0.0p+0;
-    double t115 = P[10 * N + i];
+    double t115 = P[10 * PN + PI];
     int b116 = t104 > t115;
-    double t117 = P[29 * N + i];
+    double t117 = P[29 * PN + PI];
     int b118 = t94 > t117;
-    double t119 = P[30 * N + i];
+    double t119 = P[30 * PN + PI];
     int b120 = t1 < t119;
     int b121 = b118 | b120;
-    double t122 = P[31 * N + i];
+    double t122 = P[31 * PN + PI];
     int b123 = t1 > t122;
     int b124 = b121 | b123;
     double t125 = fabs(t2);
@@ -3629,15 +3814,15 @@ static int initial_thrust_altitude_kernel(const double *P, double *S, const doub
     int b133 = b130 | b132;
     int b134 = t104 < -0x1.999999999999ap-3;
     int b135 = b133 | b134;
-    S[23 * N + i] = 0x0.0p+0;
-    S[24 * N + i] = 0;
-    S[25 * N + i] = 0;
-    S[29 * N + i] = 0;
-    S[26 * N + i] = b114;
-    S[27 * N + i] = b116;
-    S[28 * N + i] = b135;
-    S[30 * N + i] = t103;
-    S[31 * N + i] = t113;
+    S[23 * LD + i] = 0x0.0p+0;
+    S[24 * LD + i] = 0;
+    S[25 * LD + i] = 0;
+    S[29 * LD + i] = 0;
+    S[26 * LD + i] = b114;
+    S[27 * LD + i] = b116;
+    S[28 * LD + i] = b135;
+    S[30 * LD + i] = t103;
+    S[31 * LD + i] = t113;
     double t136 = t1 + t87;
     double t137 = t136 - t105;
     double t138 = t137 / t105;
@@ -3653,7 +3838,7 @@ static int initial_thrust_altitude_kernel(const double *P, double *S, const doub
     double t148 = t147 * 0x1.4000000000000p+3;
     double t149 = t7 - 0x1.0000000000000p-1;
     double t150 = t149 * 0x1.0000000000000p+1;
-    double t151 = P[26 * N + i];
+    double t151 = P[26 * PN + PI];
     double t152 = t8 * t151;
     { double o = t139; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 0] = (float)o; }
     { double o = t140; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 1] = (float)o; }
@@ -3669,34 +3854,112 @@ static int initial_thrust_altitude_kernel(const double *P, double *S, const doub
   return 0;
 }
 
+#define THRUST_ALTITUDE_NINFO 21
+static int info_thrust_altitude_kernel(const double *P, const double *S, double *OUT, long N,
+                              long LD, long PN) {
+  int code = 0;
+  (void)code;
+  for (long i = 0; i < N; i++) {
+    long PI = PN == 1 ? 0 : i;
+    double t1 = P[21 * PN + PI];
+    double t2 = S[4 * LD + i];
+    double t3 = P[0 * PN + PI];
+    double t4 = t2 * t3;
+    double t5 = S[11 * LD + i];
+    double t6 = S[1 * LD + i];
+    double t7 = S[2 * LD + i];
+    double t8 = S[10 * LD + i];
+    double t9 = t8 / 0x1.4000000000000p+3;
+    double t10 = S[5 * LD + i];
+    double t11 = P[20 * PN + PI];
+    double t12 = t10 * t11;
+    double t13 = t4 * t1;
+    double t14 = t5 * t1;
+    double t15 = t4 - t5;
+    double t16 = t15 * t1;
+    double t17 = S[30 * LD + i];
+    double t18 = t17 * t1;
+    double t19 = S[0 * LD + i];
+    double t20 = P[18 * PN + PI];
+    double t21 = t19 * t20;
+    double t22 = t6 * 0x1.ca5dc1a63c1f8p+5;
+    double t23 = t7 * 0x1.ca5dc1a63c1f8p+5;
+    double t24 = t7 - t6;
+    double t25 = t24 * 0x1.ca5dc1a63c1f8p+5;
+    double t26 = S[3 * LD + i];
+    double t27 = P[23 * PN + PI];
+    double t28 = t26 * t27;
+    double t29 = S[31 * LD + i];
+    double t30 = t29 * t1;
+    double t31 = S[6 * LD + i];
+    double t32 = S[7 * LD + i];
+    double t33 = t32 * 0x1.ca5dc1a63c1f8p+5;
+    double t34 = S[21 * LD + i];
+    double t35 = S[22 * LD + i];
+    double t36 = S[26 * LD + i];
+    int b37 = t36 > 0x1.0000000000000p-1;
+    double t38 = S[27 * LD + i];
+    int b39 = t38 > 0x1.0000000000000p-1;
+    double t40 = S[28 * LD + i];
+    int b41 = t40 > 0x1.0000000000000p-1;
+    double t42 = S[29 * LD + i];
+    int b43 = t42 > 0x1.0000000000000p-1;
+    double t44 = S[32 * LD + i];
+    int b45 = t44 > 0x1.0000000000000p-1;
+    OUT[0 * LD + i] = t9;
+    OUT[1 * LD + i] = t12;
+    OUT[2 * LD + i] = t13;
+    OUT[3 * LD + i] = t14;
+    OUT[4 * LD + i] = t16;
+    OUT[5 * LD + i] = t18;
+    OUT[6 * LD + i] = t21;
+    OUT[7 * LD + i] = t22;
+    OUT[8 * LD + i] = t23;
+    OUT[9 * LD + i] = t25;
+    OUT[10 * LD + i] = t28;
+    OUT[11 * LD + i] = t30;
+    OUT[12 * LD + i] = t31;
+    OUT[13 * LD + i] = t33;
+    OUT[14 * LD + i] = t34;
+    OUT[15 * LD + i] = t35;
+    OUT[16 * LD + i] = b37;
+    OUT[17 * LD + i] = b39;
+    OUT[18 * LD + i] = b41;
+    OUT[19 * LD + i] = b43;
+    OUT[20 * LD + i] = b45;
+  }
+  return 0;
+}
+
 #define THRUST_ALTITUDE_NS 33
 #define THRUST_ALTITUDE_NP 72
 #define THRUST_ALTITUDE_ADIM 1
 static int step_thrust_altitude_kernel(const double *P, double *S, const double *NZ,
     double *HI, const double *TG, const double *TAB, const double *A, float *OBS,
-    long N, long ROWS_NZ, long ROWS_HI, long ROWS_TG, const long *ids, long m,
-    long *err_env) {
+    long N, long LD, long PN, long ROWS_NZ, long ROWS_HI, long ROWS_TG,
+    const long *ids, long m, long *err_env) {
   const long ADIM = 1;
   int code = 0;
   for (long j = 0; j < m; j++) {
     long i = ids ? ids[j] : j;
+    long PI = PN == 1 ? 0 : i;
     double a0 = A[i * ADIM];
     double t1 = a0;
     double t2 = (-0x1.0000000000000p+0 > t1) ? -0x1.0000000000000p+0 : t1;
     double t3 = (0x1.0000000000000p+0 < t2) ? 0x1.0000000000000p+0 : t2;
-    double t4 = S[8 * N + i];
+    double t4 = S[8 * LD + i];
     double t5 = t3 - t4;
     double t6 = t3 + 0x1.0000000000000p+0;
     double t7 = 0x1.0000000000000p-1 * t6;
     double t8 = t5 * t5;
     double t9 = t8 * 0x1.0000000000000p-2;
-    double t10 = S[7 * N + i];
-    double t11 = S[0 * N + i];
-    double t12 = S[1 * N + i];
-    double t13 = S[2 * N + i];
-    double t14 = S[3 * N + i];
-    double t15 = S[4 * N + i];
-    double t16 = S[5 * N + i];
+    double t10 = S[7 * LD + i];
+    double t11 = S[0 * LD + i];
+    double t12 = S[1 * LD + i];
+    double t13 = S[2 * LD + i];
+    double t14 = S[3 * LD + i];
+    double t15 = S[4 * LD + i];
+    double t16 = S[5 * LD + i];
     int b17 = isfinite(t11);
     if (!(b17)) { code = 1; *err_env = i; return code; }
     int b18 = isfinite(t12);
@@ -3711,23 +3974,23 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     if (!(b22)) { code = 6; *err_env = i; return code; }
     int b23 = t11 > 0x0.0p+0;
     if (!(b23)) { code = 7; *err_env = i; return code; }
-    double t24 = S[18 * N + i];
-    double t25 = S[19 * N + i];
-    double t26 = S[20 * N + i];
-    double t27 = P[17 * N + i];
+    double t24 = S[18 * LD + i];
+    double t25 = S[19 * LD + i];
+    double t26 = S[20 * LD + i];
+    double t27 = P[17 * PN + PI];
     double t28 = t25 - t24;
-    double t29 = P[3 * N + i];
+    double t29 = P[3 * PN + PI];
     double t30 = t7 * t29;
-    double t31 = P[8 * N + i];
+    double t31 = P[8 * PN + PI];
     double t32 = t31 * t28;
-    double t33 = P[9 * N + i];
+    double t33 = P[9 * PN + PI];
     double t34 = t33 * t28;
     double t35 = 0x1.0000000000000p-1 * t27;
     double t36 = t27 / 0x1.8000000000000p+2;
-    double t37 = P[0 * N + i];
+    double t37 = P[0 * PN + PI];
     double t38 = t37 * t15;
     double t39 = (0x0.0p+0 > t38) ? 0x0.0p+0 : t38;
-    double t40 = P[16 * N + i];
+    double t40 = P[16 * PN + PI];
     double t41 = 0x1.0000000000000p+0 + t39;
     double t42 = 0x1.0000000000000p+0 / t41;
     double t43 = t42 * t40;
@@ -3823,17 +4086,17 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t133 = t132 + t24;
     double t134 = t133 - t67;
     double t135 = t10 - t77;
-    double t136 = P[10 * N + i];
+    double t136 = P[10 * PN + PI];
     double t137 = t133 - t136;
-    double t138 = P[11 * N + i];
+    double t138 = P[11 * PN + PI];
     double t139 = -t138;
     double t140 = (t139 > t137) ? t139 : t137;
     double t141 = (t138 < t140) ? t138 : t140;
     double t142 = t141 + t138;
-    double t143 = P[13 * N + i];
+    double t143 = P[13 * PN + PI];
     double t144 = t142 * t143;
     double t145 = t144 * t144;
-    double t146 = P[12 * N + i];
+    double t146 = P[12 * PN + PI];
     double t147 = t145 * t144;
     double t148 = 0x1.0000000000000p-1 * t145;
     double t149 = t148 * t145;
@@ -3842,10 +4105,10 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t152 = (t138 > t137) ? t138 : t137;
     double t153 = t151 + t152;
     double t154 = t153 - t138;
-    double t155 = P[2 * N + i];
+    double t155 = P[2 * PN + PI];
     double t156 = t57 * t134;
     double t157 = t155 + t156;
-    double t158 = P[6 * N + i];
+    double t158 = P[6 * PN + PI];
     double t159 = t158 * t135;
     double t160 = t157 + t159;
     double t161 = t160 + t32;
@@ -3856,11 +4119,11 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t166 = t117 + t165;
     double t167 = t166 * t134;
     double t168 = t107 + t167;
-    double t169 = P[14 * N + i];
+    double t169 = P[14 * PN + PI];
     double t170 = t169 * t154;
     double t171 = t168 + t170;
-    double t172 = P[4 * N + i];
-    double t173 = P[5 * N + i];
+    double t172 = P[4 * PN + PI];
+    double t173 = P[5 * PN + PI];
     double t174 = t130 - t173;
     double t175 = t172 * t174;
     double t176 = 0x1.0000000000000p+0 - t175;
@@ -3877,19 +4140,19 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t187 = t186 - t129;
     double t188 = t187 / t11;
     double t189 = t87 * t134;
-    double t190 = P[7 * N + i];
+    double t190 = P[7 * PN + PI];
     double t191 = t190 * t135;
     double t192 = t189 + t191;
     double t193 = t192 + t34;
     double t194 = t14 - t188;
     double t195 = t97 * t194;
-    double t196 = P[15 * N + i];
+    double t196 = P[15 * PN + PI];
     double t197 = t196 * t14;
     double t198 = t195 + t197;
     double t199 = t37 * t130;
     double t200 = t198 / t199;
     double t201 = t193 + t200;
-    double t202 = P[1 * N + i];
+    double t202 = P[1 * PN + PI];
     double t203 = t202 * t201;
     double t204 = t203 * t131;
     double t205 = t11 * t128;
@@ -4446,21 +4709,21 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     int b756 = isfinite(t746);
     int b757 = b755 & b756;
     if (!(b757)) { code = 8; *err_env = i; return code; }
-    double t758 = S[10 * N + i];
+    double t758 = S[10 * LD + i];
     double t759 = t758 + 0x1.0000000000000p+0;
-    double t760 = P[33 * N + i];
+    double t760 = P[33 * PN + PI];
     double t761 = wig_floordiv(t759, t760);
-    double t762 = P[34 * N + i];
+    double t762 = P[34 * PN + PI];
     double t763 = (t762 < t761) ? t762 : t761;
     long g1 = (long)t763;
     if (!(g1 >= 0 && g1 < ROWS_TG && t763 == (double)g1)) { code = OOB; *err_env = i; return code; }
     double t764 = TG[i * ROWS_TG + g1];
-    double t765 = S[16 * N + i];
+    double t765 = S[16 * LD + i];
     double t766 = t765 * 0x1.0000000000000p+2;
-    double t767 = S[12 * N + i];
-    double t768 = S[13 * N + i];
-    double t769 = S[14 * N + i];
-    double t770 = S[15 * N + i];
+    double t767 = S[12 * LD + i];
+    double t768 = S[13 * LD + i];
+    double t769 = S[14 * LD + i];
+    double t770 = S[15 * LD + i];
     long g2 = (long)t766;
     if (!(g2 >= 0 && g2 < ROWS_NZ && t766 == (double)g2)) { code = OOB; *err_env = i; return code; }
     double t771 = NZ[i * ROWS_NZ + g2];
@@ -4476,61 +4739,61 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     long g5 = (long)t776;
     if (!(g5 >= 0 && g5 < ROWS_NZ && t776 == (double)g5)) { code = OOB; *err_env = i; return code; }
     double t777 = NZ[i * ROWS_NZ + g5];
-    double t778 = P[41 * N + i];
+    double t778 = P[41 * PN + PI];
     double t779 = t778 * t767;
-    double t780 = P[42 * N + i];
+    double t780 = P[42 * PN + PI];
     double t781 = t780 * t768;
     double t782 = t779 + t781;
-    double t783 = P[49 * N + i];
+    double t783 = P[49 * PN + PI];
     double t784 = t783 * t771;
     double t785 = t782 + t784;
-    double t786 = P[43 * N + i];
+    double t786 = P[43 * PN + PI];
     double t787 = t786 * t767;
-    double t788 = P[44 * N + i];
+    double t788 = P[44 * PN + PI];
     double t789 = t788 * t768;
     double t790 = t787 + t789;
-    double t791 = P[50 * N + i];
+    double t791 = P[50 * PN + PI];
     double t792 = t791 * t771;
     double t793 = t790 + t792;
-    double t794 = P[51 * N + i];
+    double t794 = P[51 * PN + PI];
     double t795 = t794 * t773;
     double t796 = t793 + t795;
-    double t797 = P[45 * N + i];
+    double t797 = P[45 * PN + PI];
     double t798 = t797 * t767;
-    double t799 = P[46 * N + i];
+    double t799 = P[46 * PN + PI];
     double t800 = t799 * t768;
     double t801 = t798 + t800;
-    double t802 = P[47 * N + i];
+    double t802 = P[47 * PN + PI];
     double t803 = t802 * t769;
     double t804 = t801 + t803;
-    double t805 = P[52 * N + i];
+    double t805 = P[52 * PN + PI];
     double t806 = t805 * t771;
     double t807 = t804 + t806;
-    double t808 = P[53 * N + i];
+    double t808 = P[53 * PN + PI];
     double t809 = t808 * t773;
     double t810 = t807 + t809;
-    double t811 = P[54 * N + i];
+    double t811 = P[54 * PN + PI];
     double t812 = t811 * t775;
     double t813 = t810 + t812;
-    double t814 = P[48 * N + i];
+    double t814 = P[48 * PN + PI];
     double t815 = t814 * t770;
-    double t816 = P[55 * N + i];
+    double t816 = P[55 * PN + PI];
     double t817 = t816 * t777;
     double t818 = t815 + t817;
-    double t819 = P[56 * N + i];
+    double t819 = P[56 * PN + PI];
     double t820 = t819 * t818;
-    double t821 = S[17 * N + i];
+    double t821 = S[17 * LD + i];
     double t822 = t821 + 0x1.0000000000000p+0;
-    double t823 = P[39 * N + i];
+    double t823 = P[39 * PN + PI];
     int b824 = t822 >= t823;
     double t825 = t822 - t823;
     double t826 = b824 ? t825 : t822;
     long g6 = (long)t826;
     if (!(g6 >= 0 && g6 < ROWS_HI && t826 == (double)g6)) { code = OOB; *err_env = i; return code; }
     HI[i * ROWS_HI + g6] = t813;
-    double t827 = P[36 * N + i];
-    double t828 = P[38 * N + i];
-    double t829 = P[37 * N + i];
+    double t827 = P[36 * PN + PI];
+    double t828 = P[38 * PN + PI];
+    double t829 = P[37 * PN + PI];
     double t830 = t826 - t827;
     int b831 = t830 < 0x0.0p+0;
     double t832 = t830 + t823;
@@ -4548,13 +4811,13 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t840 = HI[i * ROWS_HI + g8];
     double t841 = t829 * t840;
     double t842 = t839 + t841;
-    double t843 = P[35 * N + i];
-    double t844 = P[68 * N + i];
+    double t843 = P[35 * PN + PI];
+    double t844 = P[68 * PN + PI];
     double t845 = t746 - t844;
-    double t846 = P[69 * N + i];
+    double t846 = P[69 * PN + PI];
     double t847 = t845 * t846;
-    double t848 = P[64 * N + i];
-    double t849 = P[65 * N + i];
+    double t848 = P[64 * PN + PI];
+    double t849 = P[65 * PN + PI];
     double t850 = t847 - 0x1.0000000000000p+0;
     double t851 = fabs(t850);
     double t852 = 0x1.0000000000000p+0 - t851;
@@ -4583,48 +4846,48 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t875 = t848 * t868;
     double t876 = t849 * t874;
     double t877 = t875 + t876;
-    double t878 = P[66 * N + i];
+    double t878 = P[66 * PN + PI];
     double t879 = t878 * t862;
     double t880 = t878 * t877;
-    double t881 = P[67 * N + i];
+    double t881 = P[67 * PN + PI];
     double t882 = t881 * t862;
     double t883 = t813 + t879;
     double t884 = t842 + t880;
     double t885 = t820 + t882;
-    double t886 = P[18 * N + i];
-    double t887 = P[19 * N + i];
+    double t886 = P[18 * PN + PI];
+    double t887 = P[19 * PN + PI];
     double t888 = t885 * t887;
     double t889 = t711 + t888;
     double t890 = (0x1.0624dd2f1a9fcp-10 > t889) ? 0x1.0624dd2f1a9fcp-10 : t889;
     double t891 = t890 * t886;
     double t892 = t883 / t891;
     double t893 = t884 / t891;
-    S[8 * N + i] = t3;
-    S[6 * N + i] = t7;
-    S[0 * N + i] = t711;
-    S[1 * N + i] = t718;
-    S[2 * N + i] = t725;
-    S[3 * N + i] = t732;
-    S[4 * N + i] = t739;
-    S[5 * N + i] = t746;
-    S[10 * N + i] = t759;
-    S[11 * N + i] = t764;
-    S[12 * N + i] = t785;
-    S[13 * N + i] = t796;
-    S[14 * N + i] = t813;
-    S[15 * N + i] = t818;
+    S[8 * LD + i] = t3;
+    S[6 * LD + i] = t7;
+    S[0 * LD + i] = t711;
+    S[1 * LD + i] = t718;
+    S[2 * LD + i] = t725;
+    S[3 * LD + i] = t732;
+    S[4 * LD + i] = t739;
+    S[5 * LD + i] = t746;
+    S[10 * LD + i] = t759;
+    S[11 * LD + i] = t764;
+    S[12 * LD + i] = t785;
+    S[13 * LD + i] = t796;
+    S[14 * LD + i] = t813;
+    S[15 * LD + i] = t818;
     double t894 = t765 + 0x1.0000000000000p+0;
-    S[16 * N + i] = t894;
-    S[17 * N + i] = t826;
-    S[21 * N + i] = t883;
-    S[22 * N + i] = t885;
-    S[18 * N + i] = t892;
-    S[19 * N + i] = t893;
-    S[20 * N + i] = t888;
+    S[16 * LD + i] = t894;
+    S[17 * LD + i] = t826;
+    S[21 * LD + i] = t883;
+    S[22 * LD + i] = t885;
+    S[18 * LD + i] = t892;
+    S[19 * LD + i] = t893;
+    S[20 * LD + i] = t888;
     double t895 = t37 * t739;
     double t896 = t895 - t764;
-    double t897 = P[27 * N + i];
-    double t898 = P[28 * N + i];
+    double t897 = P[27 * PN + PI];
+    double t898 = P[28 * PN + PI];
     double t899 = sin(t725);
     double t900 = t897 * t899;
     double t901 = t895 - t900;
@@ -4634,20 +4897,20 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t905 = t725 - t718;
     double t906 = t711 - t173;
     double t907 = t906 / t173;
-    double t908 = P[22 * N + i];
+    double t908 = P[22 * PN + PI];
     double t909 = t732 * t908;
     double t910 = sin(t718);
     double t911 = t711 * t910;
-    double t912 = P[24 * N + i];
+    double t912 = P[24 * PN + PI];
     double t913 = t911 * t912;
     int b914 = t904 <= 0x0.0p+0;
     int b915 = t905 > t136;
-    double t916 = P[29 * N + i];
+    double t916 = P[29 * PN + PI];
     int b917 = t895 > t916;
-    double t918 = P[30 * N + i];
+    double t918 = P[30 * PN + PI];
     int b919 = t711 < t918;
     int b920 = b917 | b919;
-    double t921 = P[31 * N + i];
+    double t921 = P[31 * PN + PI];
     int b922 = t711 > t921;
     int b923 = b920 | b922;
     double t924 = fabs(t718);
@@ -4663,9 +4926,9 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     int b934 = b932 | b933;
     int b935 = b914 | b915;
     int b936 = b935 | b934;
-    double t937 = P[32 * N + i];
+    double t937 = P[32 * PN + PI];
     int b938 = t759 >= t937;
-    double t939 = P[21 * N + i];
+    double t939 = P[21 * PN + PI];
     double t940 = t913 * t939;
     double t941 = t896 * 0x1.4000000000000p+4;
     double t942 = t941 * t941;
@@ -4679,29 +4942,29 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t950 = (t762 < t949) ? t762 : t949;
     double t951 = t950 + 0x1.0000000000000p+0;
     double t952 = t951 * t760;
-    double t953 = P[71 * N + i];
+    double t953 = P[71 * PN + PI];
     double t954 = t952 - t953;
     int b955 = t759 >= t954;
     double t956 = fabs(t896);
-    double t957 = P[70 * N + i];
+    double t957 = P[70 * PN + PI];
     int b958 = t956 > t957;
     int b959 = b955 & b958;
-    double t960 = S[32 * N + i];
+    double t960 = S[32 * LD + i];
     double t961 = b959 ? 0x1.0000000000000p+0 : t960;
-    S[32 * N + i] = t961;
+    S[32 * LD + i] = t961;
     int b962 = !b936;
     int b963 = b938 & b962;
     int b964 = t961 < 0x1.0000000000000p-1;
     int b965 = b963 & b964;
-    S[23 * N + i] = t947;
-    S[24 * N + i] = b936;
-    S[25 * N + i] = b938;
-    S[29 * N + i] = b965;
-    S[26 * N + i] = b914;
-    S[27 * N + i] = b915;
-    S[28 * N + i] = b934;
-    S[30 * N + i] = t904;
-    S[31 * N + i] = t913;
+    S[23 * LD + i] = t947;
+    S[24 * LD + i] = b936;
+    S[25 * LD + i] = b938;
+    S[29 * LD + i] = b965;
+    S[26 * LD + i] = b914;
+    S[27 * LD + i] = b915;
+    S[28 * LD + i] = b934;
+    S[30 * LD + i] = t904;
+    S[31 * LD + i] = t913;
     double t966 = t711 + t888;
     double t967 = t966 - t173;
     double t968 = t967 / t173;
@@ -4717,7 +4980,7 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t978 = t977 * 0x1.4000000000000p+3;
     double t979 = t7 - 0x1.0000000000000p-1;
     double t980 = t979 * 0x1.0000000000000p+1;
-    double t981 = P[26 * N + i];
+    double t981 = P[26 * PN + PI];
     double t982 = t10 * t981;
     { double o = t969; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 0] = (float)o; }
     { double o = t970; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + 1] = (float)o; }
@@ -4785,16 +5048,22 @@ static PyObject *py_step_height(PyObject *self, PyObject *args) {
   long *ids = NULL;
   PyObject *res = NULL;
   Py_ssize_t n = 0, m = 0;
-  /* S fixes N: (HEIGHT_NS, N) float64. */
-  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
-  have[1] = 1;
-  if (b[1].len == 0 || b[1].len % (HEIGHT_NS * 8)) {
-    PyErr_SetString(PyExc_ValueError, "S must be (NS, N) float64 with N >= 1");
+  /* OBS fixes N: (N, NOBS) float32; S is (NS, LD) float64 with LD >= N. */
+  if (get_buffer(o[7], &b[7], -1, 1, "f", 4, "OBS") < 0) goto done;
+  have[7] = 1;
+  n = b[7].len / (NOBS * 4);
+  if (n < 1 || b[7].len != n * NOBS * 4) {
+    PyErr_SetString(PyExc_ValueError, "OBS must be (N, NOBS) float32 with N >= 1");
     goto done;
   }
-  n = b[1].len / (HEIGHT_NS * 8);
-  if (get_buffer(o[0], &b[0], HEIGHT_NP * n, 0, "d", 8, "P") < 0) goto done;
+  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  long ld = leading(&b[1], HEIGHT_NS, n, "S");
+  if (ld < 0) goto done;
+  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
   have[0] = 1;
+  long pn = params_stride(&b[0], HEIGHT_NP, n);
+  if (pn < 0) goto done;
   for (int k = 2; k < 5; k++) {
     if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
     have[k] = 1;
@@ -4811,8 +5080,6 @@ static PyObject *py_step_height(PyObject *self, PyObject *args) {
   }
   if (get_buffer(o[6], &b[6], HEIGHT_ADIM * n, 0, "d", 8, "A") < 0) goto done;
   have[6] = 1;
-  if (get_buffer(o[7], &b[7], NOBS * n, 1, "f", 4, "OBS") < 0) goto done;
-  have[7] = 1;
   m = n;
   if (o[8] != Py_None) {
     if (PyObject_GetBuffer(o[8], &ib, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
@@ -4836,7 +5103,7 @@ static PyObject *py_step_height(PyObject *self, PyObject *args) {
     int code;
     Py_BEGIN_ALLOW_THREADS
     code = step_height_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                            b[6].buf, b[7].buf, (long)n, (long)(b[2].len / 8 / n),
+                            b[6].buf, b[7].buf, (long)n, ld, pn, (long)(b[2].len / 8 / n),
                             (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids, (long)m,
                             &env);
     Py_END_ALLOW_THREADS
@@ -4860,15 +5127,22 @@ static PyObject *py_initial_height(PyObject *self, PyObject *args) {
   long *ids = NULL;
   PyObject *res = NULL;
   Py_ssize_t n = 0, m = 0;
-  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
-  have[1] = 1;
-  if (b[1].len == 0 || b[1].len % (HEIGHT_NS * 8)) {
-    PyErr_SetString(PyExc_ValueError, "S must be (NS, N) float64 with N >= 1");
+  /* OBS fixes N: (N, NOBS) float32; S is (NS, LD) float64 with LD >= N. */
+  if (get_buffer(o[6], &b[6], -1, 1, "f", 4, "OBS") < 0) goto done;
+  have[6] = 1;
+  n = b[6].len / (NOBS * 4);
+  if (n < 1 || b[6].len != n * NOBS * 4) {
+    PyErr_SetString(PyExc_ValueError, "OBS must be (N, NOBS) float32 with N >= 1");
     goto done;
   }
-  n = b[1].len / (HEIGHT_NS * 8);
-  if (get_buffer(o[0], &b[0], HEIGHT_NP * n, 0, "d", 8, "P") < 0) goto done;
+  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  long ld = leading(&b[1], HEIGHT_NS, n, "S");
+  if (ld < 0) goto done;
+  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
   have[0] = 1;
+  long pn = params_stride(&b[0], HEIGHT_NP, n);
+  if (pn < 0) goto done;
   for (int k = 2; k < 5; k++) {
     if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
     have[k] = 1;
@@ -4897,14 +5171,12 @@ static PyObject *py_initial_height(PyObject *self, PyObject *args) {
   }
   if (get_buffer(o[5], &b[5], INIT_NIN * m, 0, "d", 8, "IN") < 0) goto done;
   have[5] = 1;
-  if (get_buffer(o[6], &b[6], NOBS * n, 1, "f", 4, "OBS") < 0) goto done;
-  have[6] = 1;
   {
     long env = -1;
     int code;
     Py_BEGIN_ALLOW_THREADS
     code = initial_height_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                               b[6].buf, (long)n, (long)(b[2].len / 8 / n),
+                               b[6].buf, (long)n, ld, pn, (long)(b[2].len / 8 / n),
                                (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids,
                                (long)m, &env);
     Py_END_ALLOW_THREADS
@@ -4913,6 +5185,36 @@ static PyObject *py_initial_height(PyObject *self, PyObject *args) {
 done:
   if (have_ids) PyBuffer_Release(&ib);
   for (int k = 0; k < 7; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  return res;
+}
+
+
+
+static PyObject *py_info_height(PyObject *self, PyObject *args) {
+  PyObject *o[3];
+  Py_ssize_t n_arg;
+  if (!PyArg_ParseTuple(args, "OOOn", &o[0], &o[1], &o[2], &n_arg)) return NULL;
+  Py_buffer b[3];
+  int have[3] = {0};
+  PyObject *res = NULL;
+  Py_ssize_t n = 0;
+  n = n_arg;
+  if (n < 1) { PyErr_SetString(PyExc_ValueError, "N must be >= 1"); goto done; }
+  if (get_buffer(o[1], &b[1], -1, 0, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  long ld = leading(&b[1], HEIGHT_NS, n, "S");
+  if (ld < 0) goto done;
+  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
+  have[0] = 1;
+  long pn = params_stride(&b[0], HEIGHT_NP, n);
+  if (pn < 0) goto done;
+  if (get_buffer(o[2], &b[2], HEIGHT_NINFO * ld, 1, "d", 8, "OUT") < 0) goto done;
+  have[2] = 1;
+  info_height_kernel(b[0].buf, b[1].buf, b[2].buf, (long)n, ld, pn);
+  Py_INCREF(Py_None);
+  res = Py_None;
+done:
+  for (int k = 0; k < 3; k++) if (have[k]) PyBuffer_Release(&b[k]);
   return res;
 }
 
@@ -4928,16 +5230,22 @@ static PyObject *py_step_flare(PyObject *self, PyObject *args) {
   long *ids = NULL;
   PyObject *res = NULL;
   Py_ssize_t n = 0, m = 0;
-  /* S fixes N: (FLARE_NS, N) float64. */
-  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
-  have[1] = 1;
-  if (b[1].len == 0 || b[1].len % (FLARE_NS * 8)) {
-    PyErr_SetString(PyExc_ValueError, "S must be (NS, N) float64 with N >= 1");
+  /* OBS fixes N: (N, NOBS) float32; S is (NS, LD) float64 with LD >= N. */
+  if (get_buffer(o[7], &b[7], -1, 1, "f", 4, "OBS") < 0) goto done;
+  have[7] = 1;
+  n = b[7].len / (NOBS * 4);
+  if (n < 1 || b[7].len != n * NOBS * 4) {
+    PyErr_SetString(PyExc_ValueError, "OBS must be (N, NOBS) float32 with N >= 1");
     goto done;
   }
-  n = b[1].len / (FLARE_NS * 8);
-  if (get_buffer(o[0], &b[0], FLARE_NP * n, 0, "d", 8, "P") < 0) goto done;
+  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  long ld = leading(&b[1], FLARE_NS, n, "S");
+  if (ld < 0) goto done;
+  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
   have[0] = 1;
+  long pn = params_stride(&b[0], FLARE_NP, n);
+  if (pn < 0) goto done;
   for (int k = 2; k < 5; k++) {
     if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
     have[k] = 1;
@@ -4954,8 +5262,6 @@ static PyObject *py_step_flare(PyObject *self, PyObject *args) {
   }
   if (get_buffer(o[6], &b[6], FLARE_ADIM * n, 0, "d", 8, "A") < 0) goto done;
   have[6] = 1;
-  if (get_buffer(o[7], &b[7], NOBS * n, 1, "f", 4, "OBS") < 0) goto done;
-  have[7] = 1;
   m = n;
   if (o[8] != Py_None) {
     if (PyObject_GetBuffer(o[8], &ib, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
@@ -4979,7 +5285,7 @@ static PyObject *py_step_flare(PyObject *self, PyObject *args) {
     int code;
     Py_BEGIN_ALLOW_THREADS
     code = step_flare_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                            b[6].buf, b[7].buf, (long)n, (long)(b[2].len / 8 / n),
+                            b[6].buf, b[7].buf, (long)n, ld, pn, (long)(b[2].len / 8 / n),
                             (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids, (long)m,
                             &env);
     Py_END_ALLOW_THREADS
@@ -5003,15 +5309,22 @@ static PyObject *py_initial_flare(PyObject *self, PyObject *args) {
   long *ids = NULL;
   PyObject *res = NULL;
   Py_ssize_t n = 0, m = 0;
-  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
-  have[1] = 1;
-  if (b[1].len == 0 || b[1].len % (FLARE_NS * 8)) {
-    PyErr_SetString(PyExc_ValueError, "S must be (NS, N) float64 with N >= 1");
+  /* OBS fixes N: (N, NOBS) float32; S is (NS, LD) float64 with LD >= N. */
+  if (get_buffer(o[6], &b[6], -1, 1, "f", 4, "OBS") < 0) goto done;
+  have[6] = 1;
+  n = b[6].len / (NOBS * 4);
+  if (n < 1 || b[6].len != n * NOBS * 4) {
+    PyErr_SetString(PyExc_ValueError, "OBS must be (N, NOBS) float32 with N >= 1");
     goto done;
   }
-  n = b[1].len / (FLARE_NS * 8);
-  if (get_buffer(o[0], &b[0], FLARE_NP * n, 0, "d", 8, "P") < 0) goto done;
+  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  long ld = leading(&b[1], FLARE_NS, n, "S");
+  if (ld < 0) goto done;
+  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
   have[0] = 1;
+  long pn = params_stride(&b[0], FLARE_NP, n);
+  if (pn < 0) goto done;
   for (int k = 2; k < 5; k++) {
     if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
     have[k] = 1;
@@ -5040,14 +5353,12 @@ static PyObject *py_initial_flare(PyObject *self, PyObject *args) {
   }
   if (get_buffer(o[5], &b[5], INIT_NIN * m, 0, "d", 8, "IN") < 0) goto done;
   have[5] = 1;
-  if (get_buffer(o[6], &b[6], NOBS * n, 1, "f", 4, "OBS") < 0) goto done;
-  have[6] = 1;
   {
     long env = -1;
     int code;
     Py_BEGIN_ALLOW_THREADS
     code = initial_flare_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                               b[6].buf, (long)n, (long)(b[2].len / 8 / n),
+                               b[6].buf, (long)n, ld, pn, (long)(b[2].len / 8 / n),
                                (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids,
                                (long)m, &env);
     Py_END_ALLOW_THREADS
@@ -5056,6 +5367,36 @@ static PyObject *py_initial_flare(PyObject *self, PyObject *args) {
 done:
   if (have_ids) PyBuffer_Release(&ib);
   for (int k = 0; k < 7; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  return res;
+}
+
+
+
+static PyObject *py_info_flare(PyObject *self, PyObject *args) {
+  PyObject *o[3];
+  Py_ssize_t n_arg;
+  if (!PyArg_ParseTuple(args, "OOOn", &o[0], &o[1], &o[2], &n_arg)) return NULL;
+  Py_buffer b[3];
+  int have[3] = {0};
+  PyObject *res = NULL;
+  Py_ssize_t n = 0;
+  n = n_arg;
+  if (n < 1) { PyErr_SetString(PyExc_ValueError, "N must be >= 1"); goto done; }
+  if (get_buffer(o[1], &b[1], -1, 0, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  long ld = leading(&b[1], FLARE_NS, n, "S");
+  if (ld < 0) goto done;
+  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
+  have[0] = 1;
+  long pn = params_stride(&b[0], FLARE_NP, n);
+  if (pn < 0) goto done;
+  if (get_buffer(o[2], &b[2], FLARE_NINFO * ld, 1, "d", 8, "OUT") < 0) goto done;
+  have[2] = 1;
+  info_flare_kernel(b[0].buf, b[1].buf, b[2].buf, (long)n, ld, pn);
+  Py_INCREF(Py_None);
+  res = Py_None;
+done:
+  for (int k = 0; k < 3; k++) if (have[k]) PyBuffer_Release(&b[k]);
   return res;
 }
 
@@ -5071,16 +5412,22 @@ static PyObject *py_step_thrust_altitude(PyObject *self, PyObject *args) {
   long *ids = NULL;
   PyObject *res = NULL;
   Py_ssize_t n = 0, m = 0;
-  /* S fixes N: (THRUST_ALTITUDE_NS, N) float64. */
-  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
-  have[1] = 1;
-  if (b[1].len == 0 || b[1].len % (THRUST_ALTITUDE_NS * 8)) {
-    PyErr_SetString(PyExc_ValueError, "S must be (NS, N) float64 with N >= 1");
+  /* OBS fixes N: (N, NOBS) float32; S is (NS, LD) float64 with LD >= N. */
+  if (get_buffer(o[7], &b[7], -1, 1, "f", 4, "OBS") < 0) goto done;
+  have[7] = 1;
+  n = b[7].len / (NOBS * 4);
+  if (n < 1 || b[7].len != n * NOBS * 4) {
+    PyErr_SetString(PyExc_ValueError, "OBS must be (N, NOBS) float32 with N >= 1");
     goto done;
   }
-  n = b[1].len / (THRUST_ALTITUDE_NS * 8);
-  if (get_buffer(o[0], &b[0], THRUST_ALTITUDE_NP * n, 0, "d", 8, "P") < 0) goto done;
+  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  long ld = leading(&b[1], THRUST_ALTITUDE_NS, n, "S");
+  if (ld < 0) goto done;
+  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
   have[0] = 1;
+  long pn = params_stride(&b[0], THRUST_ALTITUDE_NP, n);
+  if (pn < 0) goto done;
   for (int k = 2; k < 5; k++) {
     if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
     have[k] = 1;
@@ -5097,8 +5444,6 @@ static PyObject *py_step_thrust_altitude(PyObject *self, PyObject *args) {
   }
   if (get_buffer(o[6], &b[6], THRUST_ALTITUDE_ADIM * n, 0, "d", 8, "A") < 0) goto done;
   have[6] = 1;
-  if (get_buffer(o[7], &b[7], NOBS * n, 1, "f", 4, "OBS") < 0) goto done;
-  have[7] = 1;
   m = n;
   if (o[8] != Py_None) {
     if (PyObject_GetBuffer(o[8], &ib, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
@@ -5122,7 +5467,7 @@ static PyObject *py_step_thrust_altitude(PyObject *self, PyObject *args) {
     int code;
     Py_BEGIN_ALLOW_THREADS
     code = step_thrust_altitude_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                            b[6].buf, b[7].buf, (long)n, (long)(b[2].len / 8 / n),
+                            b[6].buf, b[7].buf, (long)n, ld, pn, (long)(b[2].len / 8 / n),
                             (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids, (long)m,
                             &env);
     Py_END_ALLOW_THREADS
@@ -5146,15 +5491,22 @@ static PyObject *py_initial_thrust_altitude(PyObject *self, PyObject *args) {
   long *ids = NULL;
   PyObject *res = NULL;
   Py_ssize_t n = 0, m = 0;
-  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
-  have[1] = 1;
-  if (b[1].len == 0 || b[1].len % (THRUST_ALTITUDE_NS * 8)) {
-    PyErr_SetString(PyExc_ValueError, "S must be (NS, N) float64 with N >= 1");
+  /* OBS fixes N: (N, NOBS) float32; S is (NS, LD) float64 with LD >= N. */
+  if (get_buffer(o[6], &b[6], -1, 1, "f", 4, "OBS") < 0) goto done;
+  have[6] = 1;
+  n = b[6].len / (NOBS * 4);
+  if (n < 1 || b[6].len != n * NOBS * 4) {
+    PyErr_SetString(PyExc_ValueError, "OBS must be (N, NOBS) float32 with N >= 1");
     goto done;
   }
-  n = b[1].len / (THRUST_ALTITUDE_NS * 8);
-  if (get_buffer(o[0], &b[0], THRUST_ALTITUDE_NP * n, 0, "d", 8, "P") < 0) goto done;
+  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  long ld = leading(&b[1], THRUST_ALTITUDE_NS, n, "S");
+  if (ld < 0) goto done;
+  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
   have[0] = 1;
+  long pn = params_stride(&b[0], THRUST_ALTITUDE_NP, n);
+  if (pn < 0) goto done;
   for (int k = 2; k < 5; k++) {
     if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
     have[k] = 1;
@@ -5183,14 +5535,12 @@ static PyObject *py_initial_thrust_altitude(PyObject *self, PyObject *args) {
   }
   if (get_buffer(o[5], &b[5], INIT_NIN * m, 0, "d", 8, "IN") < 0) goto done;
   have[5] = 1;
-  if (get_buffer(o[6], &b[6], NOBS * n, 1, "f", 4, "OBS") < 0) goto done;
-  have[6] = 1;
   {
     long env = -1;
     int code;
     Py_BEGIN_ALLOW_THREADS
     code = initial_thrust_altitude_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                               b[6].buf, (long)n, (long)(b[2].len / 8 / n),
+                               b[6].buf, (long)n, ld, pn, (long)(b[2].len / 8 / n),
                                (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids,
                                (long)m, &env);
     Py_END_ALLOW_THREADS
@@ -5202,14 +5552,47 @@ done:
   return res;
 }
 
+
+
+static PyObject *py_info_thrust_altitude(PyObject *self, PyObject *args) {
+  PyObject *o[3];
+  Py_ssize_t n_arg;
+  if (!PyArg_ParseTuple(args, "OOOn", &o[0], &o[1], &o[2], &n_arg)) return NULL;
+  Py_buffer b[3];
+  int have[3] = {0};
+  PyObject *res = NULL;
+  Py_ssize_t n = 0;
+  n = n_arg;
+  if (n < 1) { PyErr_SetString(PyExc_ValueError, "N must be >= 1"); goto done; }
+  if (get_buffer(o[1], &b[1], -1, 0, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  long ld = leading(&b[1], THRUST_ALTITUDE_NS, n, "S");
+  if (ld < 0) goto done;
+  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
+  have[0] = 1;
+  long pn = params_stride(&b[0], THRUST_ALTITUDE_NP, n);
+  if (pn < 0) goto done;
+  if (get_buffer(o[2], &b[2], THRUST_ALTITUDE_NINFO * ld, 1, "d", 8, "OUT") < 0) goto done;
+  have[2] = 1;
+  info_thrust_altitude_kernel(b[0].buf, b[1].buf, b[2].buf, (long)n, ld, pn);
+  Py_INCREF(Py_None);
+  res = Py_None;
+done:
+  for (int k = 0; k < 3; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  return res;
+}
+
 static PyMethodDef methods[] = {
   {"rk4_rows", py_rk4_rows, METH_VARARGS, "rk4_rows(K, TAB, Y, thr, de, agw, agt, ug, dt, substeps) -> (code, env)"},
   {"step_height", py_step_height, METH_VARARGS, "step_height(P, S, NZ, HI, TG, TAB, A, OBS, ids) -> (code, env)"},
   {"initial_height", py_initial_height, METH_VARARGS, "initial_height(P, S, NZ, HI, TG, IN, OBS, ids) -> (code, env)"},
+  {"info_height", py_info_height, METH_VARARGS, "info_height(P, S, OUT, N): the info entries as rows of OUT (NINFO, LD)"},
   {"step_flare", py_step_flare, METH_VARARGS, "step_flare(P, S, NZ, HI, TG, TAB, A, OBS, ids) -> (code, env)"},
   {"initial_flare", py_initial_flare, METH_VARARGS, "initial_flare(P, S, NZ, HI, TG, IN, OBS, ids) -> (code, env)"},
+  {"info_flare", py_info_flare, METH_VARARGS, "info_flare(P, S, OUT, N): the info entries as rows of OUT (NINFO, LD)"},
   {"step_thrust_altitude", py_step_thrust_altitude, METH_VARARGS, "step_thrust_altitude(P, S, NZ, HI, TG, TAB, A, OBS, ids) -> (code, env)"},
   {"initial_thrust_altitude", py_initial_thrust_altitude, METH_VARARGS, "initial_thrust_altitude(P, S, NZ, HI, TG, IN, OBS, ids) -> (code, env)"},
+  {"info_thrust_altitude", py_info_thrust_altitude, METH_VARARGS, "info_thrust_altitude(P, S, OUT, N): the info entries as rows of OUT (NINFO, LD)"},
   {NULL, NULL, 0, NULL}
 };
 

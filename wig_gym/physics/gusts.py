@@ -16,13 +16,15 @@ from dataclasses import dataclass
 from typing import Any
 
 from .backend import Backend
-from .disturbances import GUST_COMPONENTS, GUST_KINDS
 from .params import VehicleParams
 
 __all__ = ["GUST_COMPONENTS", "GUST_KINDS", "MIN_AIRSPEED_ND", "GustEvent", "GustParameters",
            "discrete_gust", "gust_input", "gust_parameters", "gust_shape", "tail_delay",
            "tail_lag"]
 
+#: Discrete gust kinds and components (:class:`GustEvent`).
+GUST_KINDS: tuple[str, ...] = ("triangular", "1-cosine")
+GUST_COMPONENTS: tuple[str, ...] = ("vertical", "horizontal")
 #: Floor of the airspeed in the gust angles (guards ``w / V`` against zero airspeed).
 MIN_AIRSPEED_ND = 1e-3
 

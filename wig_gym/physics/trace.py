@@ -219,7 +219,7 @@ def _py_const(x: Any) -> str:
 
 
 def emit_c(ops: Sequence[Op], arrays: dict[str, str], fail: str,
-           shared: Sequence[str] = ()) -> list[str]:
+           shared: Sequence[str] = (), strided: Sequence[str] = ("P",)) -> list[str]:
     """C statements for ``ops`` (inside a loop over env ``i`` of ``N``).
 
     ``arrays`` maps each loaded, stored or gathered array name to its C pointer; arrays
@@ -241,7 +241,11 @@ def emit_c(ops: Sequence[Op], arrays: dict[str, str], fail: str,
         return f"{'b' if s.kind == _B else 'l' if s.kind == _L else 't'}{s.id}"
 
     def at(arr: str, k: Any) -> str:
-        return f"{arrays[arr]}[{k}]" if arr in shared else f"{arrays[arr]}[{k} * N + i]"
+        if arr in shared:
+            return f"{arrays[arr]}[{k}]"
+        if arr in strided:
+            return f"{arrays[arr]}[{k} * PN + PI]"
+        return f"{arrays[arr]}[{k} * LD + i]"
 
     def bounded(arr: str, idx: Any, j: int) -> str:
         lines.append(f"long g{j} = (long){v(idx)};")
@@ -264,6 +268,9 @@ def emit_c(ops: Sequence[Op], arrays: dict[str, str], fail: str,
             arr = arrays[a[0]]
             lines.append(f"for (long r = 0; r < ROWS_{arr}; r++) {arr}[i * ROWS_{arr} + r] = "
                          f"{v(a[1])};")
+            continue
+        if o.op == "out":  # an output row: OUT[k * N + i] (float64; bools as 0/1)
+            lines.append(f"OUT[{a[0]} * LD + i] = {v(a[1])};")
             continue
         if o.op == "obs":
             k, x = a
