@@ -27,10 +27,10 @@ from typing import Any
 import numpy as np
 
 from wig_gym.physics import VehicleParams, get_model
-from wig_gym.physics.aero import lookup
+from wig_gym.physics import aero as _aero
+from wig_gym.physics import dynamics as _dyn
 from wig_gym.physics.backend import FLOAT, NUMPY, Backend
 from wig_gym.physics.disturbances import GUST_COMPONENTS, GUST_KINDS, LEVELS
-from wig_gym.physics.dynamics import clearance, thrust_factor
 from wig_gym.physics.gusts import GustEvent
 from wig_gym.physics.validate import check_choice, check_int, check_number, check_range_pair
 
@@ -86,7 +86,7 @@ class EnvSetup:
 
     def _curves(self, B: Backend, h: Any) -> tuple[Any, Any, Any]:
         """``(alpha_t, eta_t, D_t)`` at ``h`` (chords): the step's own spline lookup."""
-        vals = lookup(B, self.tables, self.tab_n, 1.0 / (1.0 + B.maximum(h, 0.0)))
+        vals = _aero.lookup(B, self.tables, self.tab_n, 1.0 / (1.0 + B.maximum(h, 0.0)))
         return vals[1], vals[2], vals[5]
 
     def _trim_values(self, B: Backend, h: Any, gamma: Any) -> tuple[Any, Any, Any, Any, Any]:
@@ -94,7 +94,7 @@ class EnvSetup:
         p = self.params
         a_t, e_t, d_t = self._curves(B, h)
         v = B.sqrt(B.cos(gamma) / p.cl_design)
-        k = thrust_factor(B, v, p.thrust_speed_slope, self.v_ref) * p.thrust_max
+        k = _dyn.thrust_factor(B, v, p.thrust_speed_slope, self.v_ref) * p.thrust_max
         ok = k > 0.0
         thr = B.where(ok, (d_t * v * v + B.sin(gamma)) / B.where(ok, k, 1.0), math.inf)
         return v, a_t + gamma, thr, e_t, a_t
@@ -163,7 +163,7 @@ class EnvSetup:
 
     def clearance_c(self, h: float, theta: float) -> float:
         """Height of the lowest point (trailing edge or nose) in chords."""
-        return clearance(FLOAT, h, theta, self.te_c, self.nose_c)
+        return _dyn.clearance(FLOAT, h, theta, self.te_c, self.nose_c)
 
 
 # -- episodes and options --------------------------------------------------------------------
@@ -302,7 +302,7 @@ class Task:
         h0, _, gamma = self.from_uniform(ARRAY, list(u.T))
         gamma = gamma * np.ones_like(h0)
         _, th, _, _ = ph.trim_batch(h0, gamma)
-        low = clearance(NUMPY, h0, th, ph.te_c, ph.nose_c)
+        low = _dyn.clearance(NUMPY, h0, th, ph.te_c, ph.nose_c)
         if not (low > 0.0).all():
             j = int(np.argmin(low))
             ph.check_start(float(h0[j]), float(gamma[j]))  # raises naming the cause

@@ -25,10 +25,12 @@ from __future__ import annotations
 import math
 from typing import Any
 
+# Called through their modules, so that each is the one function a test can perturb.
+from wig_gym.physics import dynamics as _dyn
+from wig_gym.physics import gusts as _gusts
+from wig_gym.physics import turbulence as _turb
 from wig_gym.physics.backend import Backend
-from wig_gym.physics.dynamics import check_result, check_state, clearance, rk4
-from wig_gym.physics.gusts import discrete_gust, gust_input, tail_delay
-from wig_gym.physics.turbulence import N_NOISE, dryden_init, dryden_step
+from wig_gym.physics.turbulence import N_NOISE
 
 from . import constants as C
 from .tasks import Task
@@ -64,7 +66,7 @@ def evaluate(B: Backend, P: Any, S: Any, task: Task, da2: Any, stepping: bool
     v, gam, th, q = S.v, S.gamma, S.theta, S.q
     h = P.mu * S.z
     e = h - S.h_ref
-    low = clearance(B, h, th, P.te_c, P.nose_c)
+    low = _dyn.clearance(B, h, th, P.te_c, P.nose_c)
     alpha = th - gam
     ev = (v - P.v_ref) / P.v_ref
     q_s = q * P.inv_tn
@@ -120,25 +122,26 @@ def step(B: Backend, P: Any, S: Any, buffers: tuple[Any, Any, Any], task: Task, 
         da2 = d0 * d0 * 0.25
         de = S.elevator
     y = (S.v, S.gamma, S.theta, S.q, S.z, S.x)
-    check_state(B, check, y)
-    y = rk4(B, P, table, y, thr, de, S.alpha_gust_wing, S.alpha_gust_tail, S.u_gust, P.dt_tau)
-    check_result(B, check, y)
+    _dyn.check_state(B, check, y)
+    y = _dyn.rk4(B, P, table, y, thr, de, S.alpha_gust_wing, S.alpha_gust_tail, S.u_gust,
+                 P.dt_tau)
+    _dyn.check_result(B, check, y)
     t = S.t + 1.0
     h_ref = targets.get(B.minimum(B.floordiv(t, P.seg_steps), P.last_seg))
     # Turbulence for the coming step from the next noise row (zeros, with zero filter
     # coefficients, when it is off: exact +0.0 gusts).
     row = S.noise_row
     base = row * float(N_NOISE)
-    s0, s1, s2, s3, w, u = dryden_step(B, P, S.turb_s0, S.turb_s1, S.turb_s2, S.turb_s3,
-                                       noise.get(base), noise.get(base + 1.0),
-                                       noise.get(base + 2.0), noise.get(base + 3.0))
+    s0, s1, s2, s3, w, u = _turb.dryden_step(B, P, S.turb_s0, S.turb_s1, S.turb_s2,
+                                             S.turb_s3, noise.get(base), noise.get(base + 1.0),
+                                             noise.get(base + 2.0), noise.get(base + 3.0))
     pos = S.hist_pos + 1.0
     pos = B.where(pos >= P.hist_len, pos - P.hist_len, pos)
     hist.set(pos, w)
-    wt = tail_delay(B, hist.get, pos, P.hist_len, P.lag_m, P.lag_1f, P.lag_f)
-    dw, dwt, du = discrete_gust(B, P, y[5], P.tail_nd)
+    wt = _gusts.tail_delay(B, hist.get, pos, P.hist_len, P.lag_m, P.lag_1f, P.lag_f)
+    dw, dwt, du = _gusts.discrete_gust(B, P, y[5], P.tail_nd)
     w, wt, u = w + dw, wt + dwt, u + du
-    agw, agt, ug = gust_input(B, y[0], w, wt, u, P.v_n, P.inv_vn)
+    agw, agt, ug = _gusts.gust_input(B, y[0], w, wt, u, P.v_n, P.inv_vn)
     # Store (after the checks: a state that fails them is left as it was).
     S.action0 = a0
     if task.action_dim == 2:
@@ -171,18 +174,18 @@ def initial(B: Backend, P: Any, S: Any, buffers: tuple[Any, Any, Any], task: Tas
     S.h_ref = targets.get(0)
     for f in task.memory_fields:
         setattr(S, f.name, 0.0)
-    s0, s1, s2, s3, w, u = dryden_init(B, P, noise.get(0), noise.get(1), noise.get(2),
-                                       noise.get(3))
+    s0, s1, s2, s3, w, u = _turb.dryden_init(B, P, noise.get(0), noise.get(1), noise.get(2),
+                                             noise.get(3))
     S.turb_s0, S.turb_s1, S.turb_s2, S.turb_s3 = s0, s1, s2, s3
     S.noise_row = 1.0
     hist.fill(w)
     S.hist_pos = 0.0
-    wt = P.lag_1f * w + P.lag_f * w
-    dw, dwt, du = discrete_gust(B, P, y[5], P.tail_nd)
+    wt = _gusts.tail_delay(B, hist.get, 0.0, P.hist_len, P.lag_m, P.lag_1f, P.lag_f)
+    dw, dwt, du = _gusts.discrete_gust(B, P, y[5], P.tail_nd)
     w, wt, u = w + dw, wt + dwt, u + du
     S.gust_w_mps, S.gust_u_mps = w, u
-    S.alpha_gust_wing, S.alpha_gust_tail, S.u_gust = gust_input(B, y[0], w, wt, u, P.v_n,
-                                                                P.inv_vn)
+    S.alpha_gust_wing, S.alpha_gust_tail, S.u_gust = _gusts.gust_input(B, y[0], w, wt, u,
+                                                                       P.v_n, P.inv_vn)
     return evaluate(B, P, S, task, 0.0, False)
 
 

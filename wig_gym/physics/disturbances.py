@@ -112,31 +112,27 @@ def _finite_array(name: str, value, shape: tuple[int, ...] | None = None, *,
 
 
 # -- discrete gust shapes ----------------------------------------------------------------------
+def _profile(s, name: str, width: float, kt: float, kc: float) -> np.ndarray:
+    """:func:`~wig_gym.physics.gusts.gust_shape` of weights ``(kt, kc)`` at ``s / width``."""
+    w = _finite(name, width, 0.0, math.inf, lo_open=True)
+    return gust_shape(NUMPY, np.asarray(s, dtype=float) / w, kt, kc)
+
+
 def triangular_profile(s, half_width: float) -> np.ndarray:
     """Triangular gust shape of Eq. 1 in space, peak 1.
 
     ``(r(s) - 2 r(s - L) + r(s - 2L)) / L`` with ``r = max(., 0)``: rises linearly
-    from 0 at ``s = 0`` to 1 at ``s = L``, back to 0 at ``2L`` and 0 outside
-    (:func:`~wig_gym.physics.gusts.gust_shape`).
-
-    Args:
-        s: distance into the gust (any length unit, array-like).
-        half_width: ``L`` in the same unit, > 0.
+    from 0 at ``s = 0`` to 1 at ``s = L``, back to 0 at ``2L`` and 0 outside.
+    ``s`` is the distance into the gust (any length unit, array-like), ``half_width``
+    ``L`` > 0 in the same unit.
     """
-    L = _finite("half_width", half_width, 0.0, math.inf, lo_open=True)
-    return gust_shape(NUMPY, np.asarray(s, dtype=float) / L, 1.0, 0.0)
+    return _profile(s, "half_width", half_width, 1.0, 0.0)
 
 
 def one_minus_cosine_profile(s, gradient_distance: float) -> np.ndarray:
-    """1-cosine gust shape (CS-25.341), peak 1 at ``s = H``, zero outside ``[0, 2H]``
-    (:func:`~wig_gym.physics.gusts.gust_shape`).
-
-    Args:
-        s: distance into the gust (any length unit, array-like).
-        gradient_distance: ``H`` in the same unit, > 0.
-    """
-    H = _finite("gradient_distance", gradient_distance, 0.0, math.inf, lo_open=True)
-    return gust_shape(NUMPY, np.asarray(s, dtype=float) / H, 0.0, 1.0)
+    """1-cosine gust shape (CS-25.341), peak 1 at ``s = H``, zero outside ``[0, 2H]``;
+    ``s`` into the gust and the gradient distance ``H`` > 0 in the same unit."""
+    return _profile(s, "gradient_distance", gradient_distance, 0.0, 1.0)
 
 
 def triangular_gust_from_note(a: float, t_i: float, speed_nd: float,

@@ -41,7 +41,8 @@ from typing import Any
 
 import numpy as np
 
-from .aero import TABULATED, AeroTables, build_tables, lookup
+from . import aero
+from .aero import TABULATED, AeroTables, build_tables
 from .backend import FLOAT, NUMPY, Backend
 from .params import VehicleParams
 
@@ -135,7 +136,7 @@ def rhs(B: Backend, K: Any, table: Any, v: Any, gam: Any, th: Any, q: Any, z: An
         ft: Any, fl: Any, fm: Any, agw: Any, ug: Any) -> tuple[Any, ...]:
     """The right-hand side of Eqs. (1)-(4) with Eq. (5): six time derivatives."""
     h = B.maximum(K.mu * z, 0.0)  # aerodynamics frozen at surface contact
-    cla, a_t, e_t, cma, cmad, d_t, cda, kd = lookup(B, table, K.tab_n, 1.0 / (1.0 + h))
+    cla, a_t, e_t, cma, cmad, d_t, cda, kd = aero.lookup(B, table, K.tab_n, 1.0 / (1.0 + h))
     sg = B.sin(gam)
     cg = B.cos(gam)
     va = v + ug

@@ -333,37 +333,81 @@ def emit_c(ops: Sequence[Op], arrays: dict[str, str], fail: str,
     return lines
 
 
+def _uses(ops: Sequence[Op]) -> dict[int, int]:
+    n: dict[int, int] = {}
+    for o in ops:
+        for x in o.args:
+            if isinstance(x, Sym):
+                n[x.id] = n.get(x.id, 0) + 1
+    return n
+
+
+_BIG = "1.7976931348623157e308"  # the largest float: -_BIG <= x <= _BIG is "finite"
+_PURE = {"+", "-", "*", "/", "neg", "not", "sin", "cos", "sqrt", "isfinite", "abs", "where",
+         "floordiv", "load", "row", "gather", *_CMP, *_BOOL}
+
+
 def emit_py(ops: Sequence[Op], arrays: dict[str, str], oob: int) -> list[str]:
     """Python statements for ``ops`` on one env: ``P`` and ``S`` lists indexed by field,
     buffers lists indexed by row (an index outside returns ``oob``), the observation into
-    the list ``O``. A failed check returns its code."""
-    lines = []
+    the list ``O``. A failed check returns its code.
+
+    A value used once is written into the expression that uses it (no local variable):
+    CPython then keeps it on its stack, which roughly halves the step's time. Only the
+    position of the operation moves (later, never past a store to memory it reads), so
+    every operation, its operands and its rounding stay the same.
+    """
+    lines: list[str] = []
+    uses = _uses(ops)
+    pending: dict[int, tuple[str, bool, int]] = {}  # id -> (expression, reads memory, depth)
+
+    def materialise(i: int) -> str:
+        e, _, _ = pending.pop(i)
+        lines.append(f"t{i} = {e}")
+        return f"t{i}"
+
+    def flush_memory() -> None:
+        for i in [i for i, (_, mem, _) in pending.items() if mem]:
+            materialise(i)
+
+    def v(x: Any, simple: bool = False) -> str:
+        if isinstance(x, Sym):
+            if x.id in pending:
+                if simple:
+                    return materialise(x.id)
+                e, _, _ = pending.pop(x.id)
+                return f"({e})"
+            return f"t{x.id}"
+        return _py_const(x)
+
+    def info(*xs: Any) -> tuple[bool, int]:
+        mem, depth = False, 0
+        for x in xs:
+            if isinstance(x, Sym) and x.id in pending:
+                mem = mem or pending[x.id][1]
+                depth = max(depth, pending[x.id][2])
+        return mem, depth
 
     def bounded(arr: str, idx: Any, j: int) -> str:
-        lines.append(f"g{j} = int({v(idx)})")
-        lines.append(f"if not (0 <= g{j} < len({arrays[arr]}) and g{j} == {v(idx)}):")
+        lines.append(f"g{j} = int({v(idx, True)})")
+        lines.append(f"if not (0 <= g{j} < len({arrays[arr]}) and g{j} == {v(idx, True)}):")
         lines.append(f"    return {oob}")
         return f"g{j}"
 
     ng = 0
-
-    def v(x: Any) -> str:
-        if isinstance(x, Sym):
-            return f"t{x.id}"
-        return _py_const(x)
-
     for o in ops:
         a = o.args
-        if o.op == "store":
-            lines.append(f"{arrays[a[0]]}[{a[1]}] = {v(a[2])}")
-            continue
-        if o.op == "scatter":
-            ng += 1
-            g = bounded(a[0], a[1], ng)
-            lines.append(f"{arrays[a[0]]}[{g}] = {v(a[2])}")
-            continue
-        if o.op == "fill":
-            lines.append(f"{arrays[a[0]]}[:] = [{v(a[1])}] * len({arrays[a[0]]})")
+        if o.op in ("store", "scatter", "fill"):
+            val = v(a[2] if o.op != "fill" else a[1], True)
+            flush_memory()
+            if o.op == "store":
+                lines.append(f"{arrays[a[0]]}[{a[1]}] = {val}")
+            elif o.op == "scatter":
+                ng += 1
+                g = bounded(a[0], a[1], ng)
+                lines.append(f"{arrays[a[0]]}[{g}] = {val}")
+            else:
+                lines.append(f"{arrays[a[0]]}[:] = [{val}] * len({arrays[a[0]]})")
             continue
         if o.op == "obs":
             k, x = a
@@ -377,42 +421,56 @@ def emit_py(ops: Sequence[Op], arrays: dict[str, str], oob: int) -> list[str]:
             continue
         out = o.out
         assert out is not None
+        mem, depth = info(*a)
         if o.op == "rows":
-            e = f"{arrays[a[0]]}[{v(a[1])}]"
+            e = f"{arrays[a[0]]}[{v(a[1], True)}]"
         elif o.op == "row":
             e = f"t{a[0].id}[{a[1]}]"
+            mem = True
         elif o.op == "load":
             e = f"{arrays[a[0]]}[{a[1]}]"
+            mem = True
         elif o.op == "arg":
             e = a[0]
         elif o.op == "gather":
             ng += 1
             e = f"{arrays[a[0]]}[{bounded(a[0], a[1], ng)}]"
+            mem = True
         elif o.op in ("+", "-", "*", "/") or o.op in _CMP or o.op in _BOOL:
             e = f"{v(a[0])} {o.op} {v(a[1])}"
         elif o.op == "neg":
             e = f"-{v(a[0])}"
         elif o.op == "not":
             e = f"not {v(a[0])}"
-        elif o.op in ("sin", "cos", "sqrt", "isfinite"):
+        elif o.op == "isfinite":
+            e = f"-{_BIG} <= {v(a[0])} <= {_BIG}"
+        elif o.op in ("sin", "cos", "sqrt"):
             e = f"_{o.op}({v(a[0])})"
         elif o.op == "abs":
             e = f"abs({v(a[0])})"
-        elif o.op == "min":
-            e = f"{v(a[1])} if {v(a[1])} < {v(a[0])} else {v(a[0])}"
+        elif o.op == "min":  # operands appear twice: names only
+            x, y = v(a[0], True), v(a[1], True)
+            e = f"{y} if {y} < {x} else {x}"
         elif o.op == "max":
-            e = f"{v(a[1])} if {v(a[1])} > {v(a[0])} else {v(a[0])}"
+            x, y = v(a[0], True), v(a[1], True)
+            e = f"{y} if {y} > {x} else {x}"
         elif o.op == "where":
-            e = f"{v(a[1])} if {v(a[0])} else {v(a[2])}"
+            c, x, y = v(a[0]), v(a[1]), v(a[2])
+            e = f"{x} if {c} else {y}"
         elif o.op == "floordiv":
             e = f"{v(a[0])} // {v(a[1])}"
         elif o.op == "index":
-            e = f"int({v(a[0])})"
-            lines.append(f"t{out.id} = {e}")
-            lines.append(f"if t{out.id} > {v(a[1])}:")
-            lines.append(f"    t{out.id} = int({v(a[1])})")
+            lines.append(f"t{out.id} = int({v(a[0], True)})")
+            last = v(a[1], True)
+            lines.append(f"if t{out.id} > {last}:")
+            lines.append(f"    t{out.id} = int({last})")
             continue
         else:  # pragma: no cover
             raise ValueError(f"no Python for op {o.op}")
-        lines.append(f"t{out.id} = {e}")
+        if uses.get(out.id, 0) == 1 and depth < 30 and o.op not in ("rows", "arg"):
+            pending[out.id] = (e, mem, depth + 1)
+        else:
+            lines.append(f"t{out.id} = {e}")
+    for i in list(pending):  # results nobody reads (none in a well-formed program)
+        materialise(i)
     return lines
