@@ -69,7 +69,8 @@ from typing import Any
 import numpy as np
 
 from wig_gym.envs import constants as C
-from wig_gym.physics import X113, VehicleParams, get_model, trim
+from wig_gym.physics import X113, VehicleParams, get_model, gusts, trim, turbulence
+from wig_gym.physics.backend import NUMPY
 from wig_gym.physics.turbulence import turbulence_filter
 
 from .lqr_design import DESIGN_TURBULENCE
@@ -467,6 +468,7 @@ class LQR(Controller):
         self.state_dim = self._H + gm.n_delay + 1  # history w[k], ..., w[k - m - 1]
         self._model = get_model(params)
         self._cov = turbulence_filter(params, DESIGN_TURBULENCE).p
+        self._tc = turbulence.turbulence_coefficients(params, DESIGN_TURBULENCE, dt_s)
         self._fresh = np.zeros(0, dtype=bool)
 
     def _w_measured(self, d):
@@ -499,10 +501,13 @@ class LQR(Controller):
         p, gm, s = self.params, self._gm, self.schedule
         st = state[rows]
         xh, sh, hist = st[:, self._X], st[:, self._S], st[:, self._H:]
-        ug = gm.cu3 * sh[:, 3] / p.v_n
-        va = np.maximum(xh[:, 0] + ug, 1e-3) * p.v_n
-        wt = (1.0 - gm.lag_f) * hist[:, gm.lag_m] + gm.lag_f * hist[:, gm.lag_m + 1]
-        gust = np.column_stack([hist[:, 0] / va, wt / va, ug])
+        # The envs' own tail delay and gust input (wig_gym.physics.gusts), on the estimate;
+        # the history holds w[k], w[k - 1], ...: ring position r is column (L - r) mod L.
+        hl = hist.shape[1]
+        wt = gusts.tail_delay(NUMPY, lambda r: hist[:, (hl - int(r)) % hl], 0.0, float(hl),
+                              float(gm.lag_m), 1.0 - gm.lag_f, gm.lag_f)
+        gust = np.column_stack(gusts.gust_input(NUMPY, xh[:, 0], hist[:, 0], wt,
+                                                gm.cu3 * sh[:, 3], p.v_n, 1.0 / p.v_n))
         ctrl = np.column_stack([d["throttle"][rows], d["elevator"][rows] * p.elevator_limit])
         y6 = np.column_stack([xh, np.zeros(len(rows))])
         if len(rows) <= 8:  # the float path is much faster on a few rows (same arithmetic)
@@ -511,7 +516,10 @@ class LQR(Controller):
                                 gust[i].tolist())[:5] for i in range(len(rows))])
         else:
             xp = self._model.step_batch(y6, ctrl, s.dt_tau, gust)[:, :5]
-        sp = sh @ gm.phi.T
+        # The envs' Dryden update (wig_gym.physics.turbulence) without noise: the prediction.
+        zero = np.zeros(len(rows))
+        sp = np.column_stack(turbulence.dryden_step(NUMPY, self._tc, *sh.T, zero, zero, zero,
+                                                    zero)[:4])
         y = self._y(d)[rows]
         pred = np.column_stack([xp[:, 0] + gm.cu3 * sp[:, 3] / p.v_n, xp[:, 1], xp[:, 2],
                                 xp[:, 3], p.mu * xp[:, 4], sp[:, 2]])
