@@ -237,23 +237,33 @@ def test_theoretical_psd_integrates_to_variance():
     assert val == pytest.approx(sigma**2, rel=1e-6)
 
 
-def test_dryden_w_welch_psd_matches_theory():
-    dt, n_envs, n_steps, nperseg = 0.02, 64, 8192, 1024
-    _, _, vel = run_turbulence("severe", dt, n_envs, n_steps, seed=3)
-    w = vel[..., 0].T  # (envs, time)
-    f, pxx = signal.welch(w, fs=1 / dt, nperseg=nperseg, detrend=False, axis=-1)
-    pxx = pxx.mean(axis=0)
-    sc = dryden_scales("severe", 0.0)
-    fs = 1 / dt
-    k = np.arange(-4000, 4001)[:, None]  # sampled process: sum of the aliases
-    theory = dryden_w_psd_one_sided_hz(np.abs(f[None, :] + k * fs), sc.sigma_w, sc.length_w,
-                                       V_REF_MPS).sum(axis=0)
+WELCH_DT, WELCH_ENVS, WELCH_STEPS, WELCH_NPERSEG = 0.02, 64, 8192, 1024
+
+
+def welch_severe_w(seed, **kw):
+    """Welch PSD (one-sided, per Hz, mean over envs) of long severe ``w`` series, its
+    frequencies and their aliases ``|f + k fs|`` (the sampled process folds them)."""
+    _, _, vel = run_turbulence("severe", WELCH_DT, WELCH_ENVS, WELCH_STEPS, seed=seed, **kw)
+    fs = 1 / WELCH_DT
+    f, pxx = signal.welch(vel[..., 0].T, fs=fs, nperseg=WELCH_NPERSEG, detrend=False, axis=-1)
+    k = np.arange(-4000, 4001)[:, None]
+    return f, pxx.mean(axis=0), np.abs(f[None, :] + k * fs)
+
+
+def assert_psd_matches(pxx, theory):
     sel = slice(1, -1)  # DC and Nyquist bins have half the degrees of freedom
     ratio = pxx[sel] / theory[sel]
-    n_seg = n_envs * (2 * n_steps // nperseg - 1)
+    n_seg = WELCH_ENVS * (2 * WELCH_STEPS // WELCH_NPERSEG - 1)
     tol = 6.0 / math.sqrt(n_seg)  # 6 sigma per bin (overlap makes it a bit wider than 1/sqrt)
     assert np.all(abs(ratio - 1) < tol), (ratio.min(), ratio.max(), tol)
     assert abs(ratio.mean() - 1) < 0.02
+
+
+def test_dryden_w_welch_psd_matches_theory():
+    _, pxx, fa = welch_severe_w(3)
+    sc = dryden_scales("severe", 0.0)
+    assert_psd_matches(pxx, dryden_w_psd_one_sided_hz(fa, sc.sigma_w, sc.length_w,
+                                                      V_REF_MPS).sum(axis=0))
 
 
 def test_dryden_lag_autocorrelation_is_exact_at_coarse_step():
@@ -536,23 +546,98 @@ def test_span_discretisation_keeps_stationary_variance_at_any_step(dt):
 
 
 def test_span_averaged_w_welch_psd_matches_theory():
-    dt, n_envs, n_steps, nperseg = 0.02, 64, 8192, 1024
-    _, _, vel = run_turbulence("severe", dt, n_envs, n_steps, seed=13, span_m=SPAN)
-    w = vel[..., 0].T  # (envs, time)
-    f, pxx = signal.welch(w, fs=1 / dt, nperseg=nperseg, detrend=False, axis=-1)
-    pxx = pxx.mean(axis=0)
+    f, pxx, fa = welch_severe_w(13, span_m=SPAN)
     sc = dryden_scales("severe", 0.0)
-    fs = 1 / dt
-    k = np.arange(-4000, 4001)[:, None]  # sampled process: sum of the aliases
-    fa = np.abs(f[None, :] + k * fs)
-    theory = (dryden_w_psd_one_sided_hz(fa, sc.sigma_w, sc.length_w, V_REF_MPS)
-              * span_filter_gain2(2 * np.pi * fa)).sum(axis=0)
-    sel = slice(1, -1)  # DC and Nyquist bins have half the degrees of freedom
-    ratio = pxx[sel] / theory[sel]
-    n_seg = n_envs * (2 * n_steps // nperseg - 1)
-    tol = 6.0 / math.sqrt(n_seg)  # 6 sigma per bin (overlap makes it a bit wider than 1/sqrt)
-    assert np.all(abs(ratio - 1) < tol), (ratio.min(), ratio.max(), tol)
-    assert abs(ratio.mean() - 1) < 0.02
+    assert_psd_matches(pxx, (dryden_w_psd_one_sided_hz(fa, sc.sigma_w, sc.length_w, V_REF_MPS)
+                             * span_filter_gain2(2 * np.pi * fa)).sum(axis=0))
     # the point-gust spectrum is clearly rejected at high frequency
     point = dryden_w_psd_one_sided_hz(fa, sc.sigma_w, sc.length_w, V_REF_MPS).sum(axis=0)
     assert np.all(pxx[f > 5.0] < 0.2 * point[f > 5.0])
+
+
+# -- one engine: Disturbances runs the envs' writing ------------------------------------------
+def matrix_run(tb, e_init, noise):
+    """The filter as matrices, independently of the named layout: x0 = chol(P) e,
+    x <- Phi x + F e; returns the outputs (w, u) of every state before its update."""
+    x = tb.chol_p @ e_init
+    w, u = [], []
+    for e in noise:
+        w.append(tb.c_w @ x)
+        u.append(tb.c_u @ x)
+        x = tb.phi @ x + tb.chol_qd @ e
+    return np.array(w), np.array(u)
+
+
+@pytest.mark.parametrize("span", [0.0, SPAN])
+@pytest.mark.parametrize("longitudinal", [True, False])
+def test_named_update_is_the_matrix_filter_in_every_configuration(span, longitudinal):
+    """Point gust or span-averaged, with or without u: the named-coefficient update
+    (turbulence.dryden_step) run by Disturbances is the filter's matrix recursion."""
+    n_steps = 200
+    d = Disturbances(P, 1, 0.05, "severe", span_m=span, longitudinal=longitudinal)
+    k = d.noise_dim
+    assert k == 2 + (span > 0) + longitudinal
+    rng = np.random.default_rng(21)
+    e_init = rng.standard_normal(k)
+    noise = rng.standard_normal((n_steps, k))
+    d.reset(init_noise=e_init[None])
+    vel = np.empty((n_steps, 3))
+    for i in range(n_steps):
+        d.step(np.zeros(1), np.full(1, V_REF), noise[i:i + 1])
+        vel[i] = d.gust_velocities_mps[0]
+    w, u = matrix_run(d.turbulence, e_init, noise)
+    scale = d.turbulence.scales.sigma_u
+    np.testing.assert_allclose(vel[:, 0], w, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(vel[:, 2], u, rtol=0, atol=1e-12 * scale)
+    assert longitudinal or np.all(vel[:, 2] == 0.0)
+
+
+def test_envs_filter_in_disturbances_is_the_envs_step_bit_for_bit():
+    """With the envs' configuration (span SPAN_OVER_C chords, u on, reference speed, env
+    step) Disturbances gives exactly the float backend's dryden_init/dryden_step with the
+    envs' turbulence_coefficients, and the tail delay line and gust input of gusts.py."""
+    from wig_gym.physics.backend import FLOAT
+    from wig_gym.physics.gusts import gust_input, tail_delay, tail_lag
+    from wig_gym.physics.turbulence import (
+        N_NOISE,
+        dryden_init,
+        dryden_step,
+        span_m,
+        turbulence_coefficients,
+    )
+
+    dt = 0.1
+    d = Disturbances(P, 1, dt, "moderate", span_m=span_m(P))
+    assert d.noise_dim == N_NOISE
+    c = turbulence_coefficients(P, "moderate", dt)
+    rng = np.random.default_rng(8)
+    e0 = rng.standard_normal(N_NOISE)
+    noise = rng.standard_normal((120, N_NOISE))
+    d.reset(init_noise=e0[None])
+    m, f = tail_lag(P, dt)
+    hist_len = m + 2
+    *s, w, u = dryden_init(FLOAT, c, *map(float, e0))
+    hist = [w] * hist_len
+    pos = 0.0
+    v = float(V_REF)
+    for row in noise:
+        out = d.step(np.zeros(1), np.full(1, v), row[None])[0]
+        pos = pos + 1.0
+        pos = pos - hist_len if pos >= hist_len else pos
+        hist[int(pos)] = w
+        wt = tail_delay(FLOAT, lambda i: hist[int(i)], pos, float(hist_len), float(m),
+                        1.0 - f, f)
+        expected = gust_input(FLOAT, v, w, wt, u, P.v_n, 1.0 / P.v_n)
+        assert tuple(float(o) for o in out) == expected
+        *s, w, u = dryden_step(FLOAT, c, *s, *map(float, row))
+
+
+def test_design_names_are_reexported_from_their_one_home():
+    from wig_gym.physics import disturbances, gusts, turbulence
+
+    for name in ("FT", "KT", "LEVELS", "W20_KT", "H_MIN_FT", "H_MAX_FT", "DrydenScales",
+                 "dryden_scales", "dryden_psd", "van_loan", "_psd_factor",
+                 "span_filter_time_constant", "span_averaged_w_variance", "DrydenDiscrete"):
+        assert getattr(disturbances, name) is getattr(turbulence, name), name
+    for name in ("GUST_KINDS", "GUST_COMPONENTS"):
+        assert getattr(disturbances, name) is getattr(gusts, name), name
