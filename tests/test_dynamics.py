@@ -138,7 +138,7 @@ def test_compiled_step_is_built_where_a_compiler_is():
 def test_every_step_rejects_bad_arguments_with_the_same_value_error():
     model = get_model(X113)
     for step in (model.step_scalar, model.step_scalar_python):
-        with pytest.raises(ValueError, match="state must have shape"):
+        with pytest.raises(ValueError, match=r"state must have shape \(6,\)"):
             step((1.0, 0.0), (0.5, 0.0), 0.1, (0.0, 0.0, 0.0))
         with pytest.raises(ValueError, match="real numbers"):
             step((1.0, 0.0, 0.0, 0.0, 0.03, 0.0), (0.5, "x"), 0.1, (0.0, 0.0, 0.0))

@@ -331,13 +331,18 @@ class Model:
                     substeps: int = 1) -> tuple[float, ...]:
         """Advance one state (6 floats) by ``substeps`` RK4 steps; the same arithmetic
         as :meth:`step_batch`, so the results are bit-identical."""
-        if STEP_BACKEND == "c":
-            y = _rows("state", _one(state), N_STATE)
-            u = _rows("control", _one(control), N_CONTROL)
-            g = _rows("gust", _one(gust), N_GUST)
-            return tuple(self.step_rows(y, u[0], u[1], g[0], g[1], g[2], dt,
-                                        substeps)[:, 0].tolist())
-        return self.step_scalar_python(state, control, dt, gust, substeps)
+        if STEP_BACKEND != "c":
+            return self.step_scalar_python(state, control, dt, gust, substeps)
+        v = np.empty(11)
+        v[:6] = _one(state, "state", N_STATE)
+        v[6:8] = _one(control, "control", N_CONTROL)
+        v[8:] = _one(gust, "gust", N_GUST)
+        dt, substeps = _dt_substeps(dt, substeps)
+        code, _ = _kernel.rk4_rows(self._kvec, self.tables.flat, v[:6], v[6:7], v[7:8],
+                                   v[8:9], v[9:10], v[10:11], dt, substeps)
+        if code:
+            raise ValueError(f"state of row 0: {_kernel_py.RK4_CHECKS[code - 1]}")
+        return tuple(v[:6].tolist())
 
     #: :meth:`step_scalar` (kept for callers of the earlier attribute).
     @property
@@ -347,9 +352,9 @@ class Model:
     def step_scalar_python(self, state, control, dt: float, gust=(0.0, 0.0, 0.0),
                            substeps: int = 1) -> tuple[float, ...]:
         """:meth:`step_scalar` in the generated straight-line Python (no compiler)."""
-        y = _rows("state", _one(state), N_STATE)[:, 0].tolist()
-        thr, de = _rows("control", _one(control), N_CONTROL)[:, 0].tolist()
-        agw, agt, ug = _rows("gust", _one(gust), N_GUST)[:, 0].tolist()
+        y = _one(state, "state", N_STATE).tolist()
+        thr, de = _one(control, "control", N_CONTROL).tolist()
+        agw, agt, ug = _one(gust, "gust", N_GUST).tolist()
         dt, substeps = _dt_substeps(dt, substeps)
         for _ in range(substeps):
             code = _kernel_py.run(_kernel_py.rk4, self._klist, self.tables.rows, y, thr, de,
@@ -396,15 +401,18 @@ class Checks:
             raise ValueError(f"{what} {bad[0]}: {bad[1]}")
 
 
-def _one(value: Any) -> np.ndarray:
-    """One row of real numbers (``ValueError`` for anything else)."""
+def _one(value: Any, name: str, width: int) -> np.ndarray:
+    """``width`` real numbers as float64 (``ValueError`` naming ``name`` otherwise)."""
     try:
         a = np.asarray(value)
-        if a.dtype.kind not in "biuf":
-            raise TypeError
-        return a.astype(np.float64).reshape(1, -1)
+        ok = a.dtype.kind in "biuf"
     except (TypeError, ValueError):
-        raise ValueError(f"expected real numbers, got {value!r}") from None
+        ok = False
+    if not ok:
+        raise ValueError(f"{name} must be real numbers, got {value!r}")
+    if a.shape != (width,):
+        raise ValueError(f"{name} must have shape ({width},), got {a.shape}")
+    return a.astype(np.float64)
 
 
 def _rows(name: str, value: Any, width: int) -> np.ndarray:
