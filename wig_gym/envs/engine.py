@@ -12,6 +12,7 @@ batch), and makes the info and the render view from the state. The adapters
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Sequence
 from functools import lru_cache
@@ -355,6 +356,29 @@ class Engine:
             "title": self.task.env_id,
             "terminated_reason": transition.terminated_reason(s),
         }
+
+
+def env_signature(task_class: type[Task], vector: bool = False) -> inspect.Signature:
+    """The constructor signature of an env of ``task_class``: the common arguments, then
+    the task's settings with their defaults (from the task's own ``__init__``, their one
+    writing), for ``help()``, IDEs and ``inspect``."""
+    kw = inspect.Parameter.KEYWORD_ONLY
+    common = [
+        inspect.Parameter("params", kw, default=VehicleParams(), annotation="VehicleParams"),
+        inspect.Parameter("gust_level", kw, default=None, annotation="str | None"),
+        inspect.Parameter("episode_steps", kw, default=C.EPISODE_STEPS, annotation="int"),
+        inspect.Parameter("nose_ahead_of_cg_over_c", kw, default=C.NOSE_AHEAD_OF_CG_OVER_C,
+                          annotation="float"),
+        inspect.Parameter("render_mode", kw, default=None, annotation="str | None"),
+    ]
+    if vector:
+        common = [inspect.Parameter("num_envs", inspect.Parameter.POSITIONAL_OR_KEYWORD,
+                                    default=1, annotation="int"), *common,
+                  inspect.Parameter("autoreset_mode", kw, default="next_step",
+                                    annotation="str | AutoresetMode")]
+    task = [q.replace(kind=kw) for name, q in
+            inspect.signature(task_class.__init__).parameters.items() if name != "self"]
+    return inspect.Signature([*common, *task], return_annotation=None)
 
 
 def make_engine(task_class: type[Task], task_kwargs: dict[str, Any], params: VehicleParams,

@@ -20,7 +20,7 @@ from gymnasium import spaces
 from wig_gym.physics import X113, VehicleParams
 
 from . import constants as C
-from .engine import Engine, make_engine
+from .engine import Engine, env_signature, make_engine
 from .tasks import FlareTask, HeightTask, Task, ThrustAltitudeTask
 
 _BIG = 1.7976931348623157e308  # the largest float: -_BIG < x < _BIG is "finite"
@@ -159,6 +159,10 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"],
                                           "render_fps": 10}
     task_class: ClassVar[type[Task]] = Task
+
+    def __init_subclass__(cls, **kw: Any) -> None:
+        super().__init_subclass__(**kw)
+        cls.__signature__ = env_signature(cls.task_class)  # the task's settings by name
 
     def __init__(self, *, params: VehicleParams = X113, gust_level: str | None = None,
                  episode_steps: int = C.EPISODE_STEPS,
@@ -334,18 +338,6 @@ class WIGHeightEnv(WIGEnv):
 
     task_class = HeightTask
 
-    def __init__(self, *, params: VehicleParams = X113, gust_level: str | None = None,
-                 episode_steps: int = C.EPISODE_STEPS,
-                 nose_ahead_of_cg_over_c: float = C.NOSE_AHEAD_OF_CG_OVER_C,
-                 render_mode: str | None = None,
-                 target_range_c: tuple[float, float] = (0.6, 1.8),
-                 initial_offset_c: float = 0.15, band_c: float = 0.1,
-                 hold_s: float = 20.0) -> None:
-        super().__init__(params=params, gust_level=gust_level, episode_steps=episode_steps,
-                         nose_ahead_of_cg_over_c=nose_ahead_of_cg_over_c,
-                         render_mode=render_mode, target_range_c=target_range_c,
-                         initial_offset_c=initial_offset_c, band_c=band_c, hold_s=hold_s)
-
 
 class WIGFlareEnv(WIGEnv):
     """Flare from a descent into ground-effect cruise (``WIGFlare-v0``).
@@ -391,20 +383,6 @@ class WIGFlareEnv(WIGEnv):
 
     task_class = FlareTask
 
-    def __init__(self, *, params: VehicleParams = X113, gust_level: str | None = None,
-                 episode_steps: int = C.EPISODE_STEPS,
-                 nose_ahead_of_cg_over_c: float = C.NOSE_AHEAD_OF_CG_OVER_C,
-                 render_mode: str | None = None,
-                 start_height_range_c: tuple[float, float] = (3.0, 5.0),
-                 target_range_c: tuple[float, float] = (0.2, 0.4),
-                 descent_deg_range: tuple[float, float] = (2.5, 3.5), band_c: float = 0.1,
-                 max_capture_sink_mps: float = 0.5) -> None:
-        super().__init__(params=params, gust_level=gust_level, episode_steps=episode_steps,
-                         nose_ahead_of_cg_over_c=nose_ahead_of_cg_over_c,
-                         render_mode=render_mode, start_height_range_c=start_height_range_c,
-                         target_range_c=target_range_c, descent_deg_range=descent_deg_range,
-                         band_c=band_c, max_capture_sink_mps=max_capture_sink_mps)
-
 
 class WIGThrustAltitudeEnv(WIGEnv):
     """Change between ground-effect heights by throttle alone (``WIGThrustAltitude-v0``).
@@ -448,19 +426,6 @@ class WIGThrustAltitudeEnv(WIGEnv):
     """
 
     task_class = ThrustAltitudeTask
-
-    def __init__(self, *, params: VehicleParams = X113, gust_level: str | None = None,
-                 episode_steps: int = C.EPISODE_STEPS,
-                 nose_ahead_of_cg_over_c: float = C.NOSE_AHEAD_OF_CG_OVER_C,
-                 render_mode: str | None = None,
-                 target_range_c: tuple[float, float] = (0.15, 0.45),
-                 step_range_c: tuple[float, float] = (0.05, 0.2), segment_s: float = 15.0,
-                 band_c: float = 0.05, settle_window_s: float = 5.0) -> None:
-        super().__init__(params=params, gust_level=gust_level, episode_steps=episode_steps,
-                         nose_ahead_of_cg_over_c=nose_ahead_of_cg_over_c,
-                         render_mode=render_mode, target_range_c=target_range_c,
-                         step_range_c=step_range_c, segment_s=segment_s, band_c=band_c,
-                         settle_window_s=settle_window_s)
 
 
 ENV_CLASSES: dict[str, type[WIGEnv]] = {

@@ -32,7 +32,7 @@ from wig_gym.physics import X113, VehicleParams
 from wig_gym.physics.validate import check_int
 
 from . import constants as C
-from .engine import Engine, make_engine
+from .engine import Engine, env_signature, make_engine
 from .tasks import FlareTask, HeightTask, Task, ThrustAltitudeTask
 
 _MODES = {"next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetMode.SAME_STEP,
@@ -67,6 +67,10 @@ class WIGVectorEnv(VectorEnv):
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 10,
                                           "autoreset_mode": AutoresetMode.NEXT_STEP}
     task_class: ClassVar[type[Task]] = Task
+
+    def __init_subclass__(cls, **kw: Any) -> None:
+        super().__init_subclass__(**kw)
+        cls.__signature__ = env_signature(cls.task_class, vector=True)
 
     def __init__(self, num_envs: int = 1, *, params: VehicleParams = X113,
                  gust_level: str | None = None, episode_steps: int = C.EPISODE_STEPS,

@@ -41,25 +41,8 @@ class Sym:
         a, b = (other, self) if swap else (self, other)
         return self.tr.op(op, a, b)
 
-    def __add__(self, o): return self._bin("+", o)
-    def __radd__(self, o): return self._bin("+", o, True)
-    def __sub__(self, o): return self._bin("-", o)
-    def __rsub__(self, o): return self._bin("-", o, True)
-    def __mul__(self, o): return self._bin("*", o)
-    def __rmul__(self, o): return self._bin("*", o, True)
-    def __truediv__(self, o): return self._bin("/", o)
-    def __rtruediv__(self, o): return self._bin("/", o, True)
-    def __neg__(self): return self.tr.op("neg", self)
-    def __lt__(self, o): return self._bin("<", o)
-    def __le__(self, o): return self._bin("<=", o)
-    def __gt__(self, o): return self._bin(">", o)
-    def __ge__(self, o): return self._bin(">=", o)
-    def __and__(self, o): return self._bin("&", o)
-    def __rand__(self, o): return self._bin("&", o, True)
-    def __or__(self, o): return self._bin("|", o)
-    def __ror__(self, o): return self._bin("|", o, True)
-    def __xor__(self, o): return self._bin("^", o)
-    def __rxor__(self, o): return self._bin("^", o, True)
+    def __neg__(self) -> Sym:
+        return self.tr.op("neg", self)
 
     def __floordiv__(self, o): return self.tr.op("floordiv", self, o)
 
@@ -69,6 +52,21 @@ class Sym:
         return self.tr.op("row", self, int(k))
 
     __hash__ = None  # type: ignore[assignment]
+
+
+def _operator(op: str, swap: bool) -> Any:
+    def method(self: Sym, other: Any) -> Sym:
+        return self._bin(op, other, swap)
+    return method
+
+
+# Python's operators on a Sym record the operation (reflected forms swap the operands).
+for _names, _op in ((("add", "radd"), "+"), (("sub", "rsub"), "-"), (("mul", "rmul"), "*"),
+                    (("truediv", "rtruediv"), "/"), (("and", "rand"), "&"),
+                    (("or", "ror"), "|"), (("xor", "rxor"), "^"), (("lt",), "<"),
+                    (("le",), "<="), (("gt",), ">"), (("ge",), ">=")):
+    for _swap, _name in enumerate(_names):
+        setattr(Sym, f"__{_name}__", _operator(_op, bool(_swap)))
 
 
 @dataclass
@@ -195,6 +193,28 @@ class Buffer:
 
 # -- emitters --------------------------------------------------------------------------------
 
+_BIG = "1.7976931348623157e308"  # the largest float: -_BIG <= x <= _BIG is "finite"
+#: How each pure operation is spelled: ``(C, Python)`` templates of its operands. ``min``
+#: and ``max`` are Python's builtins (``b if b < a else a``); ``//`` is CPython's float floor
+#: division (``wig_floordiv`` in the C prelude).
+_SPELL: dict[str, tuple[str, str]] = {
+    **{op: ("{0} " + op + " {1}",) * 2 for op in ("+", "-", "*", "/", *_CMP, *_BOOL)},
+    "neg": ("-{0}", "-{0}"),
+    "not": ("!{0}", "not {0}"),
+    "sin": ("sin({0})", "_sin({0})"),
+    "cos": ("cos({0})", "_cos({0})"),
+    "sqrt": ("sqrt({0})", "_sqrt({0})"),
+    "abs": ("fabs({0})", "abs({0})"),
+    "isfinite": ("isfinite({0})", "-" + _BIG + " <= {0} <= " + _BIG),
+    "min": ("({1} < {0}) ? {1} : {0}", "{1} if {1} < {0} else {0}"),
+    "max": ("({1} > {0}) ? {1} : {0}", "{1} if {1} > {0} else {0}"),
+    "where": ("{0} ? {1} : {2}", "{1} if {0} else {2}"),
+    "floordiv": ("wig_floordiv({0}, {1})", "{0} // {1}"),
+}
+#: Operations whose Python spelling repeats an operand (so it must be a name, not an
+#: expression evaluated twice).
+_REPEATS = {"min", "max"}
+
 def _c_const(x: Any) -> str:
     if isinstance(x, bool):
         return "1" if x else "0"
@@ -297,30 +317,8 @@ def emit_c(ops: Sequence[Op], arrays: dict[str, str], fail: str,
             ng += 1
             g = bounded(a[0], a[1], ng)
             e = f"{arrays[a[0]]}[i * ROWS_{arrays[a[0]]} + {g}]"
-        elif o.op in ("+", "-", "*", "/"):
-            e = f"{v(a[0])} {o.op} {v(a[1])}"
-        elif o.op in _CMP:
-            e = f"{v(a[0])} {o.op} {v(a[1])}"
-        elif o.op in _BOOL:
-            e = f"{v(a[0])} {o.op} {v(a[1])}"
-        elif o.op == "neg":
-            e = f"-{v(a[0])}"
-        elif o.op == "not":
-            e = f"!{v(a[0])}"
-        elif o.op in ("sin", "cos", "sqrt"):
-            e = f"{o.op}({v(a[0])})"
-        elif o.op == "abs":
-            e = f"fabs({v(a[0])})"
-        elif o.op == "isfinite":
-            e = f"isfinite({v(a[0])})"
-        elif o.op == "min":  # Python's min(a, b): b if b < a else a
-            e = f"({v(a[1])} < {v(a[0])}) ? {v(a[1])} : {v(a[0])}"
-        elif o.op == "max":
-            e = f"({v(a[1])} > {v(a[0])}) ? {v(a[1])} : {v(a[0])}"
-        elif o.op == "where":
-            e = f"{v(a[0])} ? {v(a[1])} : {v(a[2])}"
-        elif o.op == "floordiv":
-            e = f"wig_floordiv({v(a[0])}, {v(a[1])})"
+        elif o.op in _SPELL:
+            e = _SPELL[o.op][0].format(*(v(x) for x in a))
         elif o.op == "index":
             # int(u) of Python for 0 <= u < 2^52, clamped to ``last``; anything else
             # (NaN) takes interval 0 and the NaN propagates to the result.
@@ -342,9 +340,6 @@ def _uses(ops: Sequence[Op]) -> dict[int, int]:
     return n
 
 
-_BIG = "1.7976931348623157e308"  # the largest float: -_BIG <= x <= _BIG is "finite"
-_PURE = {"+", "-", "*", "/", "neg", "not", "sin", "cos", "sqrt", "isfinite", "abs", "where",
-         "floordiv", "load", "row", "gather", *_CMP, *_BOOL}
 
 
 def emit_py(ops: Sequence[Op], arrays: dict[str, str], oob: int) -> list[str]:
@@ -436,29 +431,8 @@ def emit_py(ops: Sequence[Op], arrays: dict[str, str], oob: int) -> list[str]:
             ng += 1
             e = f"{arrays[a[0]]}[{bounded(a[0], a[1], ng)}]"
             mem = True
-        elif o.op in ("+", "-", "*", "/") or o.op in _CMP or o.op in _BOOL:
-            e = f"{v(a[0])} {o.op} {v(a[1])}"
-        elif o.op == "neg":
-            e = f"-{v(a[0])}"
-        elif o.op == "not":
-            e = f"not {v(a[0])}"
-        elif o.op == "isfinite":
-            e = f"-{_BIG} <= {v(a[0])} <= {_BIG}"
-        elif o.op in ("sin", "cos", "sqrt"):
-            e = f"_{o.op}({v(a[0])})"
-        elif o.op == "abs":
-            e = f"abs({v(a[0])})"
-        elif o.op == "min":  # operands appear twice: names only
-            x, y = v(a[0], True), v(a[1], True)
-            e = f"{y} if {y} < {x} else {x}"
-        elif o.op == "max":
-            x, y = v(a[0], True), v(a[1], True)
-            e = f"{y} if {y} > {x} else {x}"
-        elif o.op == "where":
-            c, x, y = v(a[0]), v(a[1]), v(a[2])
-            e = f"{x} if {c} else {y}"
-        elif o.op == "floordiv":
-            e = f"{v(a[0])} // {v(a[1])}"
+        elif o.op in _SPELL:
+            e = _SPELL[o.op][1].format(*(v(x, o.op in _REPEATS) for x in a))
         elif o.op == "index":
             lines.append(f"t{out.id} = int({v(a[0], True)})")
             last = v(a[1], True)
