@@ -138,8 +138,9 @@ def generate() -> tuple[str, str]:
         c_kernels.append(_c_initial(name, itr))
         itr, keys, vals = trace_info(task)
         c_kernels.append(_c_info(name, keys, vals, itr))
-        body = emit_py(itr.ops, {"P": "P", "S": "S"}, OOB)
-        ret = ", ".join(f"t{v.id}" for v in vals)
+        body = emit_py(list(itr.ops) + [Op("out", None, (k, x)) for k, x in enumerate(vals)],
+                       {"P": "P", "S": "S"}, OOB)
+        ret = ", ".join(f"r{k}" for k in range(len(vals)))
         py += ["", "", f"{name.upper()}_INFO_KEYS = {keys!r}", "", "",
                f"def info_{name}(P, S):\n" + textwrap.indent("\n".join(body), "    ")
                + f"\n    return ({ret},)\n"]

@@ -1017,8 +1017,6 @@ static int initial_height_kernel(const double *P, double *S, const double *NZ,
     double t115 = (t114 < t112) ? t114 : t112;
     double t116 = t3 - t2;
     double t117 = P[5 * PN + PI];
-    double t118 = t1 - t117;
-    double t119 = t118 / t117;
     double t120 = P[22 * PN + PI];
     double t121 = t4 * t120;
     double t122 = sin(t2);
@@ -2172,8 +2170,6 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     int b944 = b943 | b942;
     double t945 = P[32 * PN + PI];
     int b946 = t767 >= t945;
-    double t947 = P[21 * PN + PI];
-    double t948 = t921 * t947;
     double t949 = t904 * 0x1.4000000000000p+3;
     double t950 = t915 * 0x1.4000000000000p+4;
     double t951 = t949 * t949;
@@ -2186,7 +2182,6 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t958 = 0x1.999999999999ap-5 * t16;
     double t959 = t957 - t958;
     double t960 = b944 ? -0x1.0000000000000p+0 : t959;
-    double t961 = t921 * t947;
     double t962 = fabs(t904);
     double t963 = P[70 * PN + PI];
     int b964 = t962 <= t963;
@@ -2413,8 +2408,6 @@ static int initial_flare_kernel(const double *P, double *S, const double *NZ,
     double t115 = (t114 < t112) ? t114 : t112;
     double t116 = t3 - t2;
     double t117 = P[5 * PN + PI];
-    double t118 = t1 - t117;
-    double t119 = t118 / t117;
     double t120 = P[22 * PN + PI];
     double t121 = t4 * t120;
     double t122 = sin(t2);
@@ -3540,8 +3533,6 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t911 = t903 + t910;
     double t912 = (t911 < t909) ? t911 : t909;
     double t913 = t733 - t726;
-    double t914 = t719 - t181;
-    double t915 = t914 / t181;
     double t916 = P[22 * PN + PI];
     double t917 = t740 * t916;
     double t918 = sin(t726);
@@ -3832,8 +3823,6 @@ static int initial_thrust_altitude_kernel(const double *P, double *S, const doub
     double t115 = (t114 < t112) ? t114 : t112;
     double t116 = t3 - t2;
     double t117 = P[5 * PN + PI];
-    double t118 = t1 - t117;
-    double t119 = t118 / t117;
     double t120 = P[22 * PN + PI];
     double t121 = t4 * t120;
     double t122 = sin(t2);
@@ -4943,8 +4932,6 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t903 = t895 + t902;
     double t904 = (t903 < t901) ? t903 : t901;
     double t905 = t725 - t718;
-    double t906 = t711 - t173;
-    double t907 = t906 / t173;
     double t908 = P[22 * PN + PI];
     double t909 = t732 * t908;
     double t910 = sin(t718);
@@ -4976,8 +4963,6 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     int b936 = b935 | b934;
     double t937 = P[32 * PN + PI];
     int b938 = t759 >= t937;
-    double t939 = P[21 * PN + PI];
-    double t940 = t913 * t939;
     double t941 = t896 * 0x1.4000000000000p+4;
     double t942 = t941 * t941;
     double t943 = 0x1.0000000000000p+0 + t942;
@@ -4985,7 +4970,6 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t945 = 0x1.999999999999ap-5 * t9;
     double t946 = t944 - t945;
     double t947 = b936 ? -0x1.0000000000000p+0 : t946;
-    double t948 = t913 * t939;
     double t949 = wig_floordiv(t759, t760);
     double t950 = (t762 < t949) ? t762 : t949;
     double t951 = t950 + 0x1.0000000000000p+0;

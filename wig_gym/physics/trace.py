@@ -238,6 +238,19 @@ def _py_const(x: Any) -> str:
     raise TypeError(f"cannot emit constant {x!r}")
 
 
+def prune(ops: Sequence[Op]) -> list[Op]:
+    """``ops`` without the operations whose results nothing uses (dead loads, unused
+    intermediate values): every kept operation is unchanged and in its order."""
+    live: set[int] = set()
+    kept = []
+    for o in reversed(ops):
+        if o.out is not None and o.out.id not in live:
+            continue
+        kept.append(o)
+        live.update(x.id for x in o.args if isinstance(x, Sym))
+    return kept[::-1]
+
+
 def emit_c(ops: Sequence[Op], arrays: dict[str, str], fail: str,
            shared: Sequence[str] = (), strided: Sequence[str] = ("P",)) -> list[str]:
     """C statements for ``ops`` (inside a loop over env ``i`` of ``N``).
@@ -249,6 +262,7 @@ def emit_c(ops: Sequence[Op], arrays: dict[str, str], fail: str,
     """
     ctype = {_D: "double", _B: "int", _L: "long"}
     lines = []
+    ops = prune(ops)
 
     def v(x: Any) -> str:
         if isinstance(x, Sym):
@@ -353,6 +367,7 @@ def emit_py(ops: Sequence[Op], arrays: dict[str, str], oob: int) -> list[str]:
     every operation, its operands and its rounding stay the same.
     """
     lines: list[str] = []
+    ops = prune(ops)
     uses = _uses(ops)
     pending: dict[int, tuple[str, bool, int]] = {}  # id -> (expression, reads memory, depth)
 
@@ -413,6 +428,9 @@ def emit_py(ops: Sequence[Op], arrays: dict[str, str], oob: int) -> list[str]:
         if o.op == "check":
             lines.append(f"if not {v(a[0])}:")
             lines.append(f"    return {a[1]}")
+            continue
+        if o.op == "out":  # an output value: the local r<k>
+            lines.append(f"r{a[0]} = {v(a[1])}")
             continue
         out = o.out
         assert out is not None
