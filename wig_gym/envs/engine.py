@@ -107,16 +107,15 @@ class Engine:
                            if isinstance(v, bool)}
 
     def __getstate__(self) -> dict[str, Any]:
+        # Plain data and module-level functions pickle as they are; the tables are the
+        # cached ones of the vehicle (rebuilt, not copied, on unpickling).
         d = self.__dict__.copy()
-        for k in ("kernel_c", "kernel_py", "tables", "checks", "info_keys", "info_py",
-                  "initial_c", "initial_py", "info_c", "_info_rows"):
-            d.pop(k, None)
+        d["tables"] = None
         return d
 
     def __setstate__(self, d: dict[str, Any]) -> None:
         self.__dict__.update(d)
-        self._info_rows = None
-        self.build()
+        self.tables = get_model(self.params_obj).tables
 
     # -- parameters ----------------------------------------------------------------------
     def _base_values(self) -> dict[str, float]:

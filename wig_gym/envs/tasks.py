@@ -81,8 +81,12 @@ class EnvSetup:
         self.dt_s = C.DT_S
         self.dt_tau = C.DT_S / p.t_n
         self.te_c = p.cg_to_trailing_edge_over_c
-        self.tables = get_model(p).tables
         self.tab_n = float(self.tables.n)
+
+    @property
+    def tables(self):
+        """The vehicle's aerodynamic tables (cached per vehicle, not pickled)."""
+        return get_model(self.params).tables
 
     def _curves(self, B: Backend, h: Any) -> tuple[Any, Any, Any]:
         """``(alpha_t, eta_t, D_t)`` at ``h`` (chords): the step's own spline lookup."""
