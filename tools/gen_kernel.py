@@ -125,7 +125,7 @@ def generate() -> tuple[str, str]:
     meta = []
     for task in tasks:
         tr = trace_step(task)
-        name = _task_name(task)
+        name = task.kernel_name
         sl, pl = layouts(task)
         arrays = {"P": "P", "S": "S", "NZ": "NZ", "HI": "HI", "TG": "TG", "TAB": "TAB"}
         args = "P, S, NZ, HI, TG, TAB, O, a0, a1"
@@ -152,11 +152,6 @@ def generate() -> tuple[str, str]:
            "    try:", "        return fn(*args)",
            "    except (ZeroDivisionError, OverflowError, ValueError):", "        return -1", ""]
     return _c_module(c_kernels, meta), "\n".join(py)
-
-
-def _task_name(task) -> str:
-    return {"WIGHeight-v0": "height", "WIGFlare-v0": "flare",
-            "WIGThrustAltitude-v0": "thrust_altitude"}[task.env_id]
 
 
 def _c_rk4(tr: Tracer) -> str:

@@ -39,8 +39,6 @@ except ImportError:  # pragma: no cover - no C compiler at install
 from wig_gym.physics import _kernel_py
 
 _DEG = 180.0 / math.pi
-_KERNEL_NAMES = {"WIGHeight-v0": "height", "WIGFlare-v0": "flare",
-                 "WIGThrustAltitude-v0": "thrust_altitude"}
 _NB = C.NOISE_BLOCK_STEPS
 
 
@@ -86,7 +84,7 @@ class Engine:
 
     def build(self) -> None:
         """Bind the kernel and the tables (not pickled; rebuilt after unpickling)."""
-        name = _KERNEL_NAMES[self.task.env_id]
+        name = self.task.kernel_name
         u = name.upper()
         for what, layout in (("STATE", self.state_layout), ("PARAMS", self.param_layout)):
             if getattr(_kernel_py, f"{u}_{what}") != layout.names:  # pragma: no cover

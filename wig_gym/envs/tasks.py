@@ -280,6 +280,8 @@ class Task:
 
     #: Env id this task is registered under.
     env_id: str = ""
+    #: Name of the task's kernels in the generated code (``step_<name>`` ...).
+    kernel_name: str = ""
     #: Number of action components (2: throttle, elevator; 1: throttle only).
     action_dim: int = 2
     #: Upper edge of the flight envelope in height, chords.
@@ -410,6 +412,7 @@ class HeightTask(Task):
     """Hold a commanded height in the transition regime (WIGHeight-v0)."""
 
     env_id = "WIGHeight-v0"
+    kernel_name = "height"
     h_max_c = 4.0
     default_gust_level = "moderate"
     #: Height error (chords) at which the tracking reward has fallen to 1/2.
@@ -473,6 +476,7 @@ class FlareTask(Task):
     """Capture a ground-effect cruise height from a descent (WIGFlare-v0)."""
 
     env_id = "WIGFlare-v0"
+    kernel_name = "flare"
     h_max_c = 7.0
     # Light: at moderate the MIL-F-8785C headwind turbulence near the surface (sigma_u
     # about 3 m/s, 12 % lift swings) makes a 0.2-chord capture a lottery.
@@ -559,6 +563,7 @@ class ThrustAltitudeTask(Task):
     """Step between ground-effect heights by throttle alone (WIGThrustAltitude-v0)."""
 
     env_id = "WIGThrustAltitude-v0"
+    kernel_name = "thrust_altitude"
     action_dim = 1
     h_max_c = 2.0
     # None: Fig. 3b is a deterministic step response, and throttle alone cannot reject

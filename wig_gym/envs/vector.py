@@ -48,6 +48,33 @@ def _autoreset_mode(value: object) -> AutoresetMode:
                      f"AutoresetMode, got {value!r}")
 
 
+def _is_seed(value: object) -> bool:
+    return (isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+            and value >= 0)
+
+
+def _seeds(seed: object, n: int) -> list[int | None]:
+    """The N envs' seeds of ``reset(seed=...)``: None, an int ``s`` (env ``i`` gets
+    ``s + i``) or a sequence of N ints / None; ``ValueError`` naming ``seed`` otherwise."""
+    if seed is None:
+        return [None] * n
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        if seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+        return [int(seed) + i for i in range(n)]
+    if not isinstance(seed, (Sequence, np.ndarray)) or isinstance(seed, (str, bytes)):
+        raise ValueError(f"seed must be None, a non-negative int or a sequence of {n} "
+                         f"non-negative ints or None, got {seed!r}")
+    seeds = list(seed)
+    if len(seeds) != n:
+        raise ValueError(f"seed must be None, an int or a sequence of {n} seeds, "
+                         f"got {len(seeds)}")
+    for i, s in enumerate(seeds):
+        if s is not None and not _is_seed(s):
+            raise ValueError(f"seed[{i}] must be None or a non-negative integer, got {s!r}")
+    return [None if s is None else int(s) for s in seeds]
+
+
 class WIGVectorEnv(VectorEnv):
     """``num_envs`` copies of a WIG task, stepped as one batch.
 
@@ -126,22 +153,15 @@ class WIGVectorEnv(VectorEnv):
         if mask is None:
             ids = self._ar
         else:
-            mask = np.asarray(mask)
+            try:
+                mask = np.asarray(mask)
+            except (TypeError, ValueError):  # e.g. nested lists of unequal lengths
+                mask = np.zeros(0)
             if mask.shape != (n,) or mask.dtype != np.bool_ or not mask.any():
                 raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},) "
                                  f"with at least one True")
             ids = np.flatnonzero(mask)
-        if seed is None:
-            seeds: list[int | None] = [None] * n
-        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            if seed < 0:
-                raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-            seeds = [int(seed) + i for i in range(n)]
-        else:
-            seeds = list(seed)  # type: ignore[arg-type]
-            if len(seeds) != n:
-                raise ValueError(f"seed must be None, an int or a sequence of {n} seeds, "
-                                 f"got {len(seeds)}")
+        seeds = _seeds(seed, n)
         if mask is not None and not self._started:
             raise RuntimeError("reset() without reset_mask must come first")
         # A reset that raises changes nothing: new generators go in a copy of the list, the
@@ -178,10 +198,13 @@ class WIGVectorEnv(VectorEnv):
         if not self._started:
             raise RuntimeError("call reset() before step()")
         n = self.num_envs
-        a = np.asarray(actions)
+        try:
+            a = np.asarray(actions)
+        except (TypeError, ValueError):  # e.g. nested lists of unequal lengths
+            raise ValueError(f"actions must have shape ({n}, {self._adim}), got a "
+                             f"{type(actions).__name__} that is not an array") from None
         if a.shape != (n, self._adim):
-            raise ValueError(f"actions must have shape ({n}, {self._adim}), got "
-                             f"{np.shape(actions)}")
+            raise ValueError(f"actions must have shape ({n}, {self._adim}), got {a.shape}")
         if a.dtype.kind not in "biuf":
             raise ValueError(f"actions must be real numbers, got dtype {a.dtype}")
         eng = self.engine
