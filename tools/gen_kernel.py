@@ -141,7 +141,9 @@ def generate() -> tuple[str, str]:
         body = emit_py(list(itr.ops) + [Op("out", None, (k, x)) for k, x in enumerate(vals)],
                        {"P": "P", "S": "S"}, OOB)
         ret = ", ".join(f"r{k}" for k in range(len(vals)))
-        py += ["", "", f"{name.upper()}_INFO_KEYS = {keys!r}", "", "",
+        flags = tuple(k for k, x in zip(keys, vals, strict=True) if getattr(x, "kind", "") == "b")
+        py += ["", "", f"{name.upper()}_INFO_KEYS = {keys!r}",
+               f"{name.upper()}_INFO_FLAGS = {flags!r}", "", "",
                f"def info_{name}(P, S):\n" + textwrap.indent("\n".join(body), "    ")
                + f"\n    return ({ret},)\n"]
         c_kernels.append(_c_step(name, task, tr, len(sl), len(pl)))

@@ -83,7 +83,7 @@ class Engine:
         self.build()
 
     def build(self) -> None:
-        """Bind the kernel and the tables (not pickled; rebuilt after unpickling)."""
+        """Bind the generated kernels of the task (checking their fields) and the tables."""
         name = self.task.kernel_name
         u = name.upper()
         for what, layout in (("STATE", self.state_layout), ("PARAMS", self.param_layout)):
@@ -99,10 +99,7 @@ class Engine:
         self.kernel_c = getattr(_kernel, f"step_{name}") if self.compiled else None
         self.kernel_py = getattr(_kernel_py, f"step_{name}")
         self.tables = get_model(self.params_obj).tables
-        # Which info entries are flags (from the generated Python info of one env).
-        probe = self.info_py([0.0] * len(self.param_layout), [0.0] * len(self.state_layout))
-        self._bool_info = {k for k, v in zip(self.info_keys, probe, strict=True)
-                           if isinstance(v, bool)}
+        self._bool_info = frozenset(getattr(_kernel_py, f"{u}_INFO_FLAGS"))
 
     def __getstate__(self) -> dict[str, Any]:
         # Plain data and module-level functions pickle as they are; the tables are the

@@ -688,6 +688,7 @@ def initial_height(P, S, NZ, HI, TG, O, y0, y1, y2, y3, y4, y5, thr, de):
 
 
 HEIGHT_INFO_KEYS = ('t_s', 'downrange_m', 'height_m', 'target_height_m', 'height_error_m', 'clearance_m', 'speed_mps', 'flight_path_deg', 'pitch_deg', 'alpha_deg', 'pitch_rate_dps', 'vertical_speed_mps', 'throttle', 'elevator_deg', 'gust_w_mps', 'gust_u_mps', 'surface_contact', 'stalled', 'envelope_exceeded', 'success', 'in_band_s')
+HEIGHT_INFO_FLAGS = ('surface_contact', 'stalled', 'envelope_exceeded', 'success')
 
 
 def info_height(P, S):
@@ -1219,6 +1220,7 @@ def initial_flare(P, S, NZ, HI, TG, O, y0, y1, y2, y3, y4, y5, thr, de):
 
 
 FLARE_INFO_KEYS = ('t_s', 'downrange_m', 'height_m', 'target_height_m', 'height_error_m', 'clearance_m', 'speed_mps', 'flight_path_deg', 'pitch_deg', 'alpha_deg', 'pitch_rate_dps', 'vertical_speed_mps', 'throttle', 'elevator_deg', 'gust_w_mps', 'gust_u_mps', 'surface_contact', 'stalled', 'envelope_exceeded', 'success', 'captured', 'capture_sink_mps', 'left_band')
+FLARE_INFO_FLAGS = ('surface_contact', 'stalled', 'envelope_exceeded', 'success', 'captured', 'left_band')
 
 
 def info_flare(P, S):
@@ -1736,6 +1738,7 @@ def initial_thrust_altitude(P, S, NZ, HI, TG, O, y0, y1, y2, y3, y4, y5, thr, de
 
 
 THRUST_ALTITUDE_INFO_KEYS = ('t_s', 'downrange_m', 'height_m', 'target_height_m', 'height_error_m', 'clearance_m', 'speed_mps', 'flight_path_deg', 'pitch_deg', 'alpha_deg', 'pitch_rate_dps', 'vertical_speed_mps', 'throttle', 'elevator_deg', 'gust_w_mps', 'gust_u_mps', 'surface_contact', 'stalled', 'envelope_exceeded', 'success', 'missed_settle')
+THRUST_ALTITUDE_INFO_FLAGS = ('surface_contact', 'stalled', 'envelope_exceeded', 'success', 'missed_settle')
 
 
 def info_thrust_altitude(P, S):
