@@ -138,6 +138,11 @@ def generate() -> tuple[str, str]:
         c_kernels.append(_c_initial(name, itr))
         itr, keys, vals = trace_info(task)
         c_kernels.append(_c_info(name, keys, vals, itr))
+        flags_c = ", ".join("1" if getattr(x, "kind", "") == "b" else "0" for x in vals)
+        keys_c = ", ".join(f'"{k}"' for k in keys)
+        c_kernels.append(f"static const char *{name}_info_keys[] = {{{keys_c}}};\n"
+                         f"static const int {name}_info_flags[] = {{{flags_c}}};\n"
+                         f"static PyObject *{name}_info_names[{len(keys)}];\n")
         body = emit_py(list(itr.ops) + [Op("out", None, (k, x)) for k, x in enumerate(vals)],
                        {"P": "P", "S": "S"}, OOB)
         ret = ", ".join(f"r{k}" for k in range(len(vals)))
@@ -237,12 +242,15 @@ def _c_module(kernels: list[str], meta: list[tuple[str, int]]) -> str:
         wrappers.append(STEP_WRAPPER.replace("NAME", name).replace("UPPER", u))
         wrappers.append(INITIAL_WRAPPER.replace("NAME", name).replace("UPPER", u))
         wrappers.append(INFO_WRAPPER.replace("NAME", name).replace("UPPER", u))
+        wrappers.append(INFO_DICT_WRAPPER.replace("NAME", name).replace("UPPER", u))
         methods.append(f'  {{"step_{name}", py_step_{name}, METH_VARARGS, "step_{name}(P, S, '
                        f'NZ, HI, TG, TAB, A, OBS, ids) -> (code, env)"}},')
         methods.append(f'  {{"initial_{name}", py_initial_{name}, METH_VARARGS, "initial_{name}'
                        f'(P, S, NZ, HI, TG, IN, OBS, ids) -> (code, env)"}},')
         methods.append(f'  {{"info_{name}", py_info_{name}, METH_VARARGS, "info_{name}'
                        f'(P, S, OUT, N): the info entries as rows of OUT (NINFO, LD)"}},')
+        methods.append(f'  {{"info_dict_{name}", py_info_dict_{name}, METH_VARARGS, '
+                       f'"info_dict_{name}(P, S): the info of one env (flat P and S) as a dict"}},')
     return (f"/* {HEADER} */\n" + C_PRELUDE + "\n".join(kernels) + RK4_WRAPPER
             + "\n".join(wrappers) + "static PyMethodDef methods[] = {\n" + "\n".join(methods)
             + "\n  {NULL, NULL, 0, NULL}\n};\n" + C_MODULE)
@@ -539,6 +547,41 @@ static PyObject *py_info_NAME(PyObject *self, PyObject *args) {
   res = Py_None;
 done:
   for (int k = 0; k < 3; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  return res;
+}
+
+"""
+
+INFO_DICT_WRAPPER = """
+static PyObject *py_info_dict_NAME(PyObject *self, PyObject *args) {
+  PyObject *o[2];
+  if (!PyArg_ParseTuple(args, "OO", &o[0], &o[1])) return NULL;
+  Py_buffer b[2];
+  int have[2] = {0};
+  PyObject *res = NULL;
+  double out[UPPER_NINFO];
+  if (get_buffer(o[0], &b[0], UPPER_NP, 0, "d", 8, "P") < 0) goto done;
+  have[0] = 1;
+  if (get_buffer(o[1], &b[1], UPPER_NS, 0, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  info_NAME_kernel(b[0].buf, b[1].buf, out, 1, 1, 1);
+  res = PyDict_New();
+  if (res == NULL) goto done;
+  for (int k = 0; k < UPPER_NINFO; k++) {
+    if (NAME_info_names[k] == NULL) {
+      NAME_info_names[k] = PyUnicode_InternFromString(NAME_info_keys[k]);
+      if (NAME_info_names[k] == NULL) { Py_CLEAR(res); goto done; }
+    }
+    PyObject *v = NAME_info_flags[k] ? PyBool_FromLong(out[k] != 0.0) : PyFloat_FromDouble(out[k]);
+    if (v == NULL || PyDict_SetItem(res, NAME_info_names[k], v) < 0) {
+      Py_XDECREF(v);
+      Py_CLEAR(res);
+      goto done;
+    }
+    Py_DECREF(v);
+  }
+done:
+  for (int k = 0; k < 2; k++) if (have[k]) PyBuffer_Release(&b[k]);
   return res;
 }
 

@@ -78,7 +78,6 @@ class Engine:
                                 else (num_envs, task.action_dim))
         self.o_list = [0.0] * len(C.OBS_NAMES)
         self._ep_cache: dict[Any, tuple[np.ndarray, np.ndarray]] = {}
-        self._plist: list[float] = []
         self._info_rows: np.ndarray | None = None
         self.build()
 
@@ -94,6 +93,7 @@ class Engine:
         self.info_keys = getattr(_kernel_py, f"{u}_INFO_KEYS")
         self.initial_c = getattr(_kernel, f"initial_{name}") if self.compiled else None
         self.info_c = getattr(_kernel, f"info_{name}") if self.compiled else None
+        self.info_dict_c = getattr(_kernel, f"info_dict_{name}") if self.compiled else None
         self.initial_py = getattr(_kernel_py, f"initial_{name}")
         self.info_py = getattr(_kernel_py, f"info_{name}")
         self.kernel_c = getattr(_kernel, f"step_{name}") if self.compiled else None
@@ -161,7 +161,6 @@ class Engine:
             return
         if col is None:
             st.targets[:] = ep.targets_c
-            self._plist = P.p.tolist()  # for info(); P changes only here
         else:
             st.targets[col] = ep.targets_c
         if turb:
@@ -293,10 +292,11 @@ class Engine:
         """The info entries (floats for one env, arrays for a batch)."""
         st = self.state
         if self.num_envs is None:
-            # transition.info, generated as straight-line Python (tools/gen_kernel.py).
-            s = st.s if isinstance(st.s, list) else st.s.tolist()
-            p = self.params.p if isinstance(self.params.p, list) else self._plist
-            return dict(zip(self.info_keys, self.info_py(p, s), strict=True))
+            # transition.info, compiled (a dict made in C), or generated as straight-line
+            # Python (tools/gen_kernel.py).
+            if self.compiled:
+                return self.info_dict_c(self.params.buffer, st.buffer)
+            return dict(zip(self.info_keys, self.info_py(self.params.p, st.s), strict=True))
         if self.compiled:
             # transition.info, compiled: one row per entry (bools as 0/1).
             # (A buffer kept between calls: a fresh one of this size would be new pages from

@@ -187,7 +187,7 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
         self._window: Any = None
         self._started = False
         self._k_flags = tuple(engine.state_layout.index[n]
-                              for n in ("reward", "terminated", "truncated"))
+                              for n in ("reward", "terminated", "truncated", "noise_row"))
 
     @property
     def physics(self):  # pragma: no cover - the earlier name
@@ -245,10 +245,11 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
                 act[:] = parse_action(action, self._adim)
         else:
             act[:] = parse_action(action, self._adim)
-        eng.refill(self.np_random)
-        eng.step()
         s = eng.state.s
-        kr, kt, ku = self._k_flags
+        kr, kt, ku, kn = self._k_flags
+        if s[kn] == C.NOISE_BLOCK_STEPS:  # the noise block is used up: a new one
+            eng.refill(self.np_random)
+        eng.step()
         info = eng.info()
         if self._history is not None:
             self._history.append((info["t_s"], info["height_m"]))

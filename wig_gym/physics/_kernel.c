@@ -1162,6 +1162,10 @@ static int info_height_kernel(const double *P, const double *S, double *OUT, lon
   return 0;
 }
 
+static const char *height_info_keys[] = {"t_s", "downrange_m", "height_m", "target_height_m", "height_error_m", "clearance_m", "speed_mps", "flight_path_deg", "pitch_deg", "alpha_deg", "pitch_rate_dps", "vertical_speed_mps", "throttle", "elevator_deg", "gust_w_mps", "gust_u_mps", "surface_contact", "stalled", "envelope_exceeded", "success", "in_band_s"};
+static const int height_info_flags[] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 0};
+static PyObject *height_info_names[21];
+
 #define HEIGHT_NS 33
 #define HEIGHT_NP 72
 #define HEIGHT_ADIM 2
@@ -2557,6 +2561,10 @@ static int info_flare_kernel(const double *P, const double *S, double *OUT, long
   }
   return 0;
 }
+
+static const char *flare_info_keys[] = {"t_s", "downrange_m", "height_m", "target_height_m", "height_error_m", "clearance_m", "speed_mps", "flight_path_deg", "pitch_deg", "alpha_deg", "pitch_rate_dps", "vertical_speed_mps", "throttle", "elevator_deg", "gust_w_mps", "gust_u_mps", "surface_contact", "stalled", "envelope_exceeded", "success", "captured", "capture_sink_mps", "left_band"};
+static const int flare_info_flags[] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 0, 1};
+static PyObject *flare_info_names[23];
 
 #define FLARE_NS 35
 #define FLARE_NP 73
@@ -3968,6 +3976,10 @@ static int info_thrust_altitude_kernel(const double *P, const double *S, double 
   return 0;
 }
 
+static const char *thrust_altitude_info_keys[] = {"t_s", "downrange_m", "height_m", "target_height_m", "height_error_m", "clearance_m", "speed_mps", "flight_path_deg", "pitch_deg", "alpha_deg", "pitch_rate_dps", "vertical_speed_mps", "throttle", "elevator_deg", "gust_w_mps", "gust_u_mps", "surface_contact", "stalled", "envelope_exceeded", "success", "missed_settle"};
+static const int thrust_altitude_info_flags[] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1};
+static PyObject *thrust_altitude_info_names[21];
+
 #define THRUST_ALTITUDE_NS 33
 #define THRUST_ALTITUDE_NP 72
 #define THRUST_ALTITUDE_ADIM 1
@@ -5252,6 +5264,40 @@ done:
 
 
 
+static PyObject *py_info_dict_height(PyObject *self, PyObject *args) {
+  PyObject *o[2];
+  if (!PyArg_ParseTuple(args, "OO", &o[0], &o[1])) return NULL;
+  Py_buffer b[2];
+  int have[2] = {0};
+  PyObject *res = NULL;
+  double out[HEIGHT_NINFO];
+  if (get_buffer(o[0], &b[0], HEIGHT_NP, 0, "d", 8, "P") < 0) goto done;
+  have[0] = 1;
+  if (get_buffer(o[1], &b[1], HEIGHT_NS, 0, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  info_height_kernel(b[0].buf, b[1].buf, out, 1, 1, 1);
+  res = PyDict_New();
+  if (res == NULL) goto done;
+  for (int k = 0; k < HEIGHT_NINFO; k++) {
+    if (height_info_names[k] == NULL) {
+      height_info_names[k] = PyUnicode_InternFromString(height_info_keys[k]);
+      if (height_info_names[k] == NULL) { Py_CLEAR(res); goto done; }
+    }
+    PyObject *v = height_info_flags[k] ? PyBool_FromLong(out[k] != 0.0) : PyFloat_FromDouble(out[k]);
+    if (v == NULL || PyDict_SetItem(res, height_info_names[k], v) < 0) {
+      Py_XDECREF(v);
+      Py_CLEAR(res);
+      goto done;
+    }
+    Py_DECREF(v);
+  }
+done:
+  for (int k = 0; k < 2; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  return res;
+}
+
+
+
 static PyObject *py_step_flare(PyObject *self, PyObject *args) {
   PyObject *o[9];
   if (!PyArg_ParseTuple(args, "OOOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
@@ -5429,6 +5475,40 @@ static PyObject *py_info_flare(PyObject *self, PyObject *args) {
   res = Py_None;
 done:
   for (int k = 0; k < 3; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  return res;
+}
+
+
+
+static PyObject *py_info_dict_flare(PyObject *self, PyObject *args) {
+  PyObject *o[2];
+  if (!PyArg_ParseTuple(args, "OO", &o[0], &o[1])) return NULL;
+  Py_buffer b[2];
+  int have[2] = {0};
+  PyObject *res = NULL;
+  double out[FLARE_NINFO];
+  if (get_buffer(o[0], &b[0], FLARE_NP, 0, "d", 8, "P") < 0) goto done;
+  have[0] = 1;
+  if (get_buffer(o[1], &b[1], FLARE_NS, 0, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  info_flare_kernel(b[0].buf, b[1].buf, out, 1, 1, 1);
+  res = PyDict_New();
+  if (res == NULL) goto done;
+  for (int k = 0; k < FLARE_NINFO; k++) {
+    if (flare_info_names[k] == NULL) {
+      flare_info_names[k] = PyUnicode_InternFromString(flare_info_keys[k]);
+      if (flare_info_names[k] == NULL) { Py_CLEAR(res); goto done; }
+    }
+    PyObject *v = flare_info_flags[k] ? PyBool_FromLong(out[k] != 0.0) : PyFloat_FromDouble(out[k]);
+    if (v == NULL || PyDict_SetItem(res, flare_info_names[k], v) < 0) {
+      Py_XDECREF(v);
+      Py_CLEAR(res);
+      goto done;
+    }
+    Py_DECREF(v);
+  }
+done:
+  for (int k = 0; k < 2; k++) if (have[k]) PyBuffer_Release(&b[k]);
   return res;
 }
 
@@ -5614,17 +5694,54 @@ done:
   return res;
 }
 
+
+
+static PyObject *py_info_dict_thrust_altitude(PyObject *self, PyObject *args) {
+  PyObject *o[2];
+  if (!PyArg_ParseTuple(args, "OO", &o[0], &o[1])) return NULL;
+  Py_buffer b[2];
+  int have[2] = {0};
+  PyObject *res = NULL;
+  double out[THRUST_ALTITUDE_NINFO];
+  if (get_buffer(o[0], &b[0], THRUST_ALTITUDE_NP, 0, "d", 8, "P") < 0) goto done;
+  have[0] = 1;
+  if (get_buffer(o[1], &b[1], THRUST_ALTITUDE_NS, 0, "d", 8, "S") < 0) goto done;
+  have[1] = 1;
+  info_thrust_altitude_kernel(b[0].buf, b[1].buf, out, 1, 1, 1);
+  res = PyDict_New();
+  if (res == NULL) goto done;
+  for (int k = 0; k < THRUST_ALTITUDE_NINFO; k++) {
+    if (thrust_altitude_info_names[k] == NULL) {
+      thrust_altitude_info_names[k] = PyUnicode_InternFromString(thrust_altitude_info_keys[k]);
+      if (thrust_altitude_info_names[k] == NULL) { Py_CLEAR(res); goto done; }
+    }
+    PyObject *v = thrust_altitude_info_flags[k] ? PyBool_FromLong(out[k] != 0.0) : PyFloat_FromDouble(out[k]);
+    if (v == NULL || PyDict_SetItem(res, thrust_altitude_info_names[k], v) < 0) {
+      Py_XDECREF(v);
+      Py_CLEAR(res);
+      goto done;
+    }
+    Py_DECREF(v);
+  }
+done:
+  for (int k = 0; k < 2; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  return res;
+}
+
 static PyMethodDef methods[] = {
   {"rk4_rows", py_rk4_rows, METH_VARARGS, "rk4_rows(K, TAB, Y, thr, de, agw, agt, ug, dt, substeps) -> (code, env)"},
   {"step_height", py_step_height, METH_VARARGS, "step_height(P, S, NZ, HI, TG, TAB, A, OBS, ids) -> (code, env)"},
   {"initial_height", py_initial_height, METH_VARARGS, "initial_height(P, S, NZ, HI, TG, IN, OBS, ids) -> (code, env)"},
   {"info_height", py_info_height, METH_VARARGS, "info_height(P, S, OUT, N): the info entries as rows of OUT (NINFO, LD)"},
+  {"info_dict_height", py_info_dict_height, METH_VARARGS, "info_dict_height(P, S): the info of one env (flat P and S) as a dict"},
   {"step_flare", py_step_flare, METH_VARARGS, "step_flare(P, S, NZ, HI, TG, TAB, A, OBS, ids) -> (code, env)"},
   {"initial_flare", py_initial_flare, METH_VARARGS, "initial_flare(P, S, NZ, HI, TG, IN, OBS, ids) -> (code, env)"},
   {"info_flare", py_info_flare, METH_VARARGS, "info_flare(P, S, OUT, N): the info entries as rows of OUT (NINFO, LD)"},
+  {"info_dict_flare", py_info_dict_flare, METH_VARARGS, "info_dict_flare(P, S): the info of one env (flat P and S) as a dict"},
   {"step_thrust_altitude", py_step_thrust_altitude, METH_VARARGS, "step_thrust_altitude(P, S, NZ, HI, TG, TAB, A, OBS, ids) -> (code, env)"},
   {"initial_thrust_altitude", py_initial_thrust_altitude, METH_VARARGS, "initial_thrust_altitude(P, S, NZ, HI, TG, IN, OBS, ids) -> (code, env)"},
   {"info_thrust_altitude", py_info_thrust_altitude, METH_VARARGS, "info_thrust_altitude(P, S, OUT, N): the info entries as rows of OUT (NINFO, LD)"},
+  {"info_dict_thrust_altitude", py_info_dict_thrust_altitude, METH_VARARGS, "info_dict_thrust_altitude(P, S): the info of one env (flat P and S) as a dict"},
   {NULL, NULL, 0, NULL}
 };
 
