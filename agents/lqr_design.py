@@ -57,6 +57,8 @@ from scipy.linalg import expm, solve_discrete_are
 from scipy.optimize import root
 
 from wig_gym.physics import DEFAULT_DT_SECONDS, X113, VehicleParams, get_model, linearize, trim
+from wig_gym.physics import dynamics as _dyn
+from wig_gym.physics.backend import FLOAT
 from wig_gym.physics.gusts import tail_lag
 from wig_gym.physics.trim import Trim
 from wig_gym.physics.turbulence import turbulence_filter
@@ -140,8 +142,10 @@ def trim_at_speed(h_over_c: float, params: VehicleParams = X113,
     if not (0.0 <= thr <= 1.0 and abs(elevator) <= params.elevator_limit):
         raise ValueError(f"trim at h/c = {h_over_c:g}, {speed_ratio:g} v_ref outside the "
                          "control limits")
+    thrust = thr * params.thrust_max * _dyn.thrust_factor(FLOAT, v, params.thrust_speed_slope,
+                                                          params.v_ref)
     return Trim(h_over_c=t.h_over_c, gamma=0.0, alpha=alpha, elevator=elevator,
-                thrust=thr * params.thrust_max, throttle=thr, v=v, params=params)
+                thrust=thrust, throttle=thr, v=v, params=params)
 
 
 @dataclass(frozen=True)
@@ -422,10 +426,11 @@ def expected_contacts(h_over_c: float, params: VehicleParams = X113,
     k, _, _, _, lg = design_point(h_over_c, params, dt_seconds, level, speed_ratio)
     a, p = closed_loop_covariance(dm, k, lg)
     total = 0.0
-    for arm in (-params.cg_to_trailing_edge_over_c, nose):
+    points = _dyn.lowest_points(FLOAT, h_over_c, t.theta, params.cg_to_trailing_edge_over_c,
+                                nose)
+    for arm, clearance in zip((-params.cg_to_trailing_edge_over_c, nose), points, strict=True):
         c = np.zeros(a.shape[0])
         c[4], c[2] = params.mu, arm * math.cos(t.theta)  # d(height of the point)
-        clearance = h_over_c + arm * math.sin(t.theta)
         var = float(c @ p @ c)
         var_rate = 2.0 * (var - float(c @ a @ p @ c)) / dt_seconds**2
         rate = math.sqrt(var_rate / var) / (2.0 * math.pi) * math.exp(-clearance**2 / (2 * var))

@@ -251,7 +251,8 @@ def _c_module(kernels: list[str], meta: list[tuple[str, int]]) -> str:
                        f'(P, S, OUT, N): the info entries as rows of OUT (NINFO, LD)"}},')
         methods.append(f'  {{"info_dict_{name}", py_info_dict_{name}, METH_VARARGS, '
                        f'"info_dict_{name}(P, S): the info of one env (flat P and S) as a dict"}},')
-    return (f"/* {HEADER} */\n" + C_PRELUDE + "\n".join(kernels) + RK4_WRAPPER
+    return (f"/* {HEADER} */\n" + C_PRELUDE + "\n".join(kernels)
+            + RK4_WRAPPER.replace("RK4_NK", str(len(K_NAMES)))
             + "\n".join(wrappers) + "static PyMethodDef methods[] = {\n" + "\n".join(methods)
             + "\n  {NULL, NULL, 0, NULL}\n};\n" + C_MODULE)
 
@@ -601,7 +602,6 @@ def main() -> int:
                     help="exit 1 if the committed files differ from the generated ones")
     args = ap.parse_args()
     c_src, py_src = generate()
-    c_src = c_src.replace("RK4_NK", str(len(K_NAMES)))
     bad = 0
     for path, src in ((OUT_C, c_src), (OUT_PY, py_src)):
         if args.check:

@@ -51,15 +51,13 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from . import gusts as _gusts
+from . import turbulence as _turb
 from .backend import NUMPY
 from .gusts import (
     GUST_COMPONENTS,
     GUST_KINDS,
     GustParameters,
-    discrete_gust,
-    gust_input,
-    gust_shape,
-    tail_delay,
 )
 from .params import VehicleParams
 from .turbulence import (
@@ -72,10 +70,8 @@ from .turbulence import (
     DrydenDiscrete,
     DrydenScales,
     _finite,
-    dryden_init,
     dryden_psd,
     dryden_scales,
-    dryden_step,
     filter_coefficients,
     filter_slots,
     span_averaged_w_variance,
@@ -115,7 +111,7 @@ def _finite_array(name: str, value, shape: tuple[int, ...] | None = None, *,
 def _profile(s, name: str, width: float, kt: float, kc: float) -> np.ndarray:
     """:func:`~wig_gym.physics.gusts.gust_shape` of weights ``(kt, kc)`` at ``s / width``."""
     w = _finite(name, width, 0.0, math.inf, lo_open=True)
-    return gust_shape(NUMPY, np.asarray(s, dtype=float) / w, kt, kc)
+    return _gusts.gust_shape(NUMPY, np.asarray(s, dtype=float) / w, kt, kc)
 
 
 def triangular_profile(s, half_width: float) -> np.ndarray:
@@ -424,7 +420,7 @@ class Disturbances:
             self._w[ids] = 0.0
             self._u[ids] = 0.0
         else:
-            *s, w, u = dryden_init(NUMPY, self._coef, *self._noise_slots(e))
+            *s, w, u = _turb.dryden_init(NUMPY, self._coef, *self._noise_slots(e))
             for dst, src in zip(self._s, s, strict=True):
                 dst[ids] = src
             self._w[ids] = w
@@ -539,10 +535,10 @@ class Disturbances:
             p = self._ptr + 1
             self._ptr = p = p - hlen if p >= hlen else p
             hist[p] = w_wing
-            w_tail = tail_delay(NUMPY, self._hist_row, p, hlen, self._lag_m,
+            w_tail = _gusts.tail_delay(NUMPY, self._hist_row, p, hlen, self._lag_m,
                                 1.0 - self._lag_f, self._lag_f)
             # The state update s <- Phi s + F e (the outputs of the new state: next step's).
-            *self._s, self._w, self._u = dryden_step(NUMPY, self._coef, *self._s,
+            *self._s, self._w, self._u = _turb.dryden_step(NUMPY, self._coef, *self._s,
                                                      *self._noise_slots(e))
         else:
             w_wing = w_tail = u = self._zeros
@@ -551,7 +547,7 @@ class Disturbances:
             # Slots fill from 0, so only the prefix up to the last slot in use matters.
             r = int(np.flatnonzero(self._g_active.any(axis=1))[-1]) + 1
             g = SimpleNamespace(**{name: a[:r] for name, a in self._g.items()})
-            dw, dwt, du = discrete_gust(NUMPY, g, x, self._tail_nd)  # (r, N) each
+            dw, dwt, du = _gusts.discrete_gust(NUMPY, g, x, self._tail_nd)  # (r, N) each
             for gi in range(r):
                 w_wing = w_wing + dw[gi]
                 w_tail = w_tail + dwt[gi]
@@ -569,7 +565,7 @@ class Disturbances:
         vel[:, 0] = w_wing
         vel[:, 1] = w_tail
         vel[:, 2] = u
-        out[:, 0], out[:, 1], out[:, 2] = gust_input(NUMPY, v, w_wing, w_tail, u, self._v_n,
+        out[:, 0], out[:, 1], out[:, 2] = _gusts.gust_input(NUMPY, v, w_wing, w_tail, u, self._v_n,
                                                      1.0 / self._v_n)
         return out
 

@@ -178,12 +178,19 @@ def rk4(B: Backend, K: Any, table: Any, y: tuple[Any, ...], thr: Any, de: Any, a
                  for j in range(6))
 
 
-def clearance(B: Backend, h: Any, theta: Any, te: Any, nose: Any) -> Any:
-    """Height of the lowest point of the craft (chords): the lower of the trailing edge /
-    hull step ``te`` chords behind the c.g. and the bow ``nose`` chords ahead, on a line
-    through the c.g. at pitch ``theta``; ``h`` the c.g. height (chords)."""
+def lowest_points(B: Backend, h: Any, theta: Any, te: Any, nose: Any) -> tuple[Any, Any]:
+    """Heights (chords) of the craft's two candidates for its lowest point: the trailing
+    edge / hull step ``te`` chords behind the c.g. and the bow ``nose`` chords ahead, on a
+    line through the c.g. at pitch ``theta``; ``h`` the c.g. height (chords)."""
     st = B.sin(theta)
-    return B.minimum(h - te * st, h + nose * st)
+    return h - te * st, h + nose * st
+
+
+def clearance(B: Backend, h: Any, theta: Any, te: Any, nose: Any) -> Any:
+    """Height of the lowest point of the craft (chords): the lower of
+    :func:`lowest_points`."""
+    stern, bow = lowest_points(B, h, theta, te, nose)
+    return B.minimum(stern, bow)
 
 
 def check_state(B: Backend, check: Callable[[Any, str], None], y: tuple[Any, ...]) -> None:

@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import root
 
+from . import dynamics as _dyn
+from .backend import FLOAT
 from .dynamics import get_model
 from .params import X113, VehicleParams
 
@@ -114,7 +116,7 @@ def trim(h_over_c: float, params: VehicleParams = X113, gamma: float = 0.0,
     if not (0.0 <= thr <= 1.0) or v <= 0:
         raise ValueError(f"no trim within the throttle range at h_over_c={h:g}, gamma={gamma:g}: "
                          f"needs throttle {thr:.3f} outside [0, 1] (v={v:.3f})")
-    thrust = thr * params.thrust_max * max(1.0 - params.thrust_speed_slope * (v - params.v_ref),
-                                           0.0)
+    thrust = thr * params.thrust_max * _dyn.thrust_factor(FLOAT, v, params.thrust_speed_slope,
+                                                          params.v_ref)
     return Trim(h_over_c=h, gamma=float(gamma), alpha=alpha, elevator=elevator, thrust=thrust,
                 throttle=thr, v=v, params=params)
