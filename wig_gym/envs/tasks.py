@@ -50,6 +50,10 @@ def check_level(name: str, value: object) -> str:
     return check_choice(name, value, LEVELS)
 
 
+#: The tabulated functions of the trim curve: alpha_t, eta_t, D_t.
+_TRIM_CURVES = tuple(_aero.TABULATED.index(k) for k in ("alpha_t", "eta_t", "Dt"))
+
+
 # -- physical context ------------------------------------------------------------------------
 
 
@@ -90,8 +94,8 @@ class EnvSetup:
 
     def _curves(self, B: Backend, h: Any) -> tuple[Any, Any, Any]:
         """``(alpha_t, eta_t, D_t)`` at ``h`` (chords): the step's own spline lookup."""
-        vals = _aero.lookup(B, self.tables, self.tab_n, 1.0 / (1.0 + B.maximum(h, 0.0)))
-        return vals[1], vals[2], vals[5]
+        return _aero.lookup(B, self.tables, self.tab_n, 1.0 / (1.0 + B.maximum(h, 0.0)),
+                            _TRIM_CURVES)
 
     def _trim_values(self, B: Backend, h: Any, gamma: Any) -> tuple[Any, Any, Any, Any, Any]:
         """``(v, theta, throttle, elevator, alpha)`` on the trim curve, generic."""

@@ -38,6 +38,7 @@ and never calls scipy.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache, cached_property, lru_cache
 from typing import Any
@@ -150,20 +151,23 @@ class AeroTables:
         return {"coef": self.coef, "n": self.n}  # the derived layouts are rebuilt
 
 
-def lookup(B: Any, table: Any, n: Any, s: Any) -> tuple[Any, ...]:
+def lookup(B: Any, table: Any, n: Any, s: Any, funcs: Sequence[int] | None = None
+           ) -> tuple[Any, ...]:
     """The spline lookup: the :data:`TABULATED` functions at ``s = 1/(1 + h/c)``.
 
     The one writing of it (generic over the :class:`~wig_gym.physics.backend.Backend`):
     interval ``i = min(int(s n), n - 1)``, local coordinate ``t = s n - i`` and Horner's
-    rule on that interval's cubic, for each function in turn. ``table`` is the
-    :class:`AeroTables` (its name in a trace), ``n`` its number of intervals.
+    rule on that interval's cubic, for each function in turn (``funcs``: the indices of
+    the functions wanted, default all). ``table`` is the :class:`AeroTables` (its name in
+    a trace), ``n`` its number of intervals.
     """
     u = s * n
     i = B.index(u, n - 1.0)
     t = u - i
     r = B.rows(table, i)
+    ks = range(len(TABULATED)) if funcs is None else funcs
     return tuple(((r[4 * k] * t + r[4 * k + 1]) * t + r[4 * k + 2]) * t + r[4 * k + 3]
-                 for k in range(len(TABULATED)))
+                 for k in ks)
 
 
 def _trim_curve_rhs(params: VehicleParams, rows: dict[str, _Row]):
