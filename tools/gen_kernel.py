@@ -166,7 +166,8 @@ def _c_rk4(tr: Tracer) -> str:
                   "*err_env = i; return code;", shared=("K",))
     args = "".join(f"    double {a} = {a}_[i];\n" for a in RK4_ARGS if a != "dt")
     return (
-        "static int rk4_kernel(const double *K, const double *TAB, double *Y, long N,\n"
+        "static int rk4_kernel(const double *K, const double *TAB, long ROWS_TAB, double *Y,\n"
+        "                      long N,\n"
         "                      const double *thr_, const double *de_, const double *agw_,\n"
         "                      const double *agt_, const double *ug_, double dt, long substeps,\n"
         "                      long *err_env) {\n"
@@ -187,7 +188,8 @@ def _c_step(name: str, task, tr: Tracer, ns: int, np_: int) -> str:
         f"#define {name.upper()}_NS {ns}\n#define {name.upper()}_NP {np_}\n"
         f"#define {name.upper()}_ADIM {task.action_dim}\n"
         f"static int step_{name}_kernel(const double *P, double *S, const double *NZ,\n"
-        "    double *HI, const double *TG, const double *TAB, const double *A, float *OBS,\n"
+        "    double *HI, const double *TG, const double *TAB, long ROWS_TAB, const double *A,\n"
+        "    float *OBS,\n"
         "    long N, long LD, long PN, long ROWS_NZ, long ROWS_HI, long ROWS_TG,\n"
         "    const long *ids, long m, long *err_env) {\n"
         f"  const long ADIM = {task.action_dim};\n"
@@ -356,7 +358,8 @@ static PyObject *py_rk4_rows(PyObject *self, PyObject *args) {
     long env = -1;
     int code;
     Py_BEGIN_ALLOW_THREADS
-    code = rk4_kernel(b[0].buf, b[1].buf, b[2].buf, (long)n, b[3].buf, b[4].buf, b[5].buf,
+    code = rk4_kernel(b[0].buf, b[1].buf, (long)(b[1].len / (ROW * 8)), b[2].buf, (long)n,
+                      b[3].buf, b[4].buf, b[5].buf,
                       b[6].buf, b[7].buf, dt, substeps, &env);
     Py_END_ALLOW_THREADS
     res = Py_BuildValue("(il)", code, env);
@@ -434,7 +437,8 @@ static PyObject *py_step_NAME(PyObject *self, PyObject *args) {
     int code;
     Py_BEGIN_ALLOW_THREADS
     code = step_NAME_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                            b[6].buf, b[7].buf, (long)n, ld, pn, (long)(b[2].len / 8 / n),
+                            (long)(b[5].len / (ROW * 8)), b[6].buf, b[7].buf, (long)n, ld, pn,
+                            (long)(b[2].len / 8 / n),
                             (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids, (long)m,
                             &env);
     Py_END_ALLOW_THREADS

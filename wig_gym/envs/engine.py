@@ -29,7 +29,7 @@ from wig_gym.physics.turbulence import turbulence_coefficients
 
 from . import constants as C
 from . import transition
-from .state import STATE_FIELDS, EnvParams, EnvState, Layout, param_fields
+from .state import CORRUPT, STATE_FIELDS, EnvParams, EnvState, Layout, param_fields
 from .tasks import EnvSetup, Episode, Task, check_level
 
 try:
@@ -280,7 +280,7 @@ class Engine:
 
     def _fail(self, code: int, env: int) -> None:
         if code == _kernel_py.OOB:
-            msg = "a buffer index of the state is outside its buffer (corrupt state)"
+            msg = CORRUPT
         elif code < 0 or code > len(self.checks):
             msg = self.checks[-1]
         else:

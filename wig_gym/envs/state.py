@@ -167,6 +167,10 @@ class FieldView:
             self._data[k, self._cols] = value
 
 
+#: The message for a buffer index outside its buffer (the kernels' OOB code).
+CORRUPT = "a buffer index of the state is outside its buffer (corrupt state)"
+
+
 class BufferView:
     """A per-env buffer read and written at per-env rows: ``get(i)`` / ``set(i, x)``."""
 
@@ -176,10 +180,18 @@ class BufferView:
         self.data, self.cols = data, cols
 
     def _where(self, i: Any) -> Any:
-        # Buffers are env-major: (N, rows), or (rows,) for one env.
+        # Buffers are env-major: (N, rows), or (rows,) for one env. An index that is not
+        # a whole number of rows inside the buffer is a corrupt state (the kernel's OOB).
+        rows = len(self.data) if not isinstance(self.data, np.ndarray) else self.data.shape[-1]
         if isinstance(i, np.ndarray):
             cols = np.arange(self.data.shape[0]) if self.cols is None else self.cols
+            bad = ~((i >= 0.0) & (i < rows) & (i == np.trunc(i)))
+            if bad.any():
+                env = int(np.broadcast_to(cols, bad.shape)[np.flatnonzero(bad)[0]])
+                raise ValueError(f"env {env}: {CORRUPT}")
             return cols, i.astype(np.intp)
+        if not (0.0 <= i < rows and i == int(i)):
+            raise ValueError(f"env {0 if self.cols is None else self.cols}: {CORRUPT}")
         if not isinstance(self.data, np.ndarray) or self.data.ndim == 1:
             return int(i)
         return (slice(None) if self.cols is None else self.cols), int(i)

@@ -64,7 +64,8 @@ static long params_stride(Py_buffer *b, Py_ssize_t fields, Py_ssize_t n) {
   return leading(b, fields, n, "P");
 }
 
-static int rk4_kernel(const double *K, const double *TAB, double *Y, long N,
+static int rk4_kernel(const double *K, const double *TAB, long ROWS_TAB, double *Y,
+                      long N,
                       const double *thr_, const double *de_, const double *agw_,
                       const double *agt_, const double *ug_, double dt, long substeps,
                       long *err_env) {
@@ -122,6 +123,7 @@ static int rk4_kernel(const double *K, const double *TAB, double *Y, long N,
       double t36 = t32 - 0x1.0000000000000p+0;
       long l37 = (t35 >= 0.0 && t35 < 4503599627370496.0) ? (((long)t35 > (long)t36) ? (long)t36 : (long)t35) : 0;
       double t38 = t35 - (double)l37;
+      if (!(l37 >= 0 && l37 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
       const double *r39 = TAB + l37 * ROW;
       double t40 = r39[0];
       double t41 = t40 * t38;
@@ -300,6 +302,7 @@ static int rk4_kernel(const double *K, const double *TAB, double *Y, long N,
       double t214 = t32 - 0x1.0000000000000p+0;
       long l215 = (t213 >= 0.0 && t213 < 4503599627370496.0) ? (((long)t213 > (long)t214) ? (long)t214 : (long)t213) : 0;
       double t216 = t213 - (double)l215;
+      if (!(l215 >= 0 && l215 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
       const double *r217 = TAB + l215 * ROW;
       double t218 = r217[0];
       double t219 = t218 * t216;
@@ -466,6 +469,7 @@ static int rk4_kernel(const double *K, const double *TAB, double *Y, long N,
       double t380 = t32 - 0x1.0000000000000p+0;
       long l381 = (t379 >= 0.0 && t379 < 4503599627370496.0) ? (((long)t379 > (long)t380) ? (long)t380 : (long)t379) : 0;
       double t382 = t379 - (double)l381;
+      if (!(l381 >= 0 && l381 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
       const double *r383 = TAB + l381 * ROW;
       double t384 = r383[0];
       double t385 = t384 * t382;
@@ -632,6 +636,7 @@ static int rk4_kernel(const double *K, const double *TAB, double *Y, long N,
       double t546 = t32 - 0x1.0000000000000p+0;
       long l547 = (t545 >= 0.0 && t545 < 4503599627370496.0) ? (((long)t545 > (long)t546) ? (long)t546 : (long)t545) : 0;
       double t548 = t545 - (double)l547;
+      if (!(l547 >= 0 && l547 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
       const double *r549 = TAB + l547 * ROW;
       double t550 = r549[0];
       double t551 = t550 * t548;
@@ -884,22 +889,27 @@ static int initial_height_kernel(const double *P, double *S, const double *NZ,
     double t12 = t8 / t11;
     S[9 * LD + i] = t12;
     S[10 * LD + i] = 0x0.0p+0;
+    if (!(0x0.0p+0 >= 0.0 && 0x0.0p+0 < (double)ROWS_TG)) { code = OOB; *err_env = i; return code; }
     long g1 = (long)0x0.0p+0;
-    if (!(g1 >= 0 && g1 < ROWS_TG && 0x0.0p+0 == (double)g1)) { code = OOB; *err_env = i; return code; }
+    if (0x0.0p+0 != (double)g1) { code = OOB; *err_env = i; return code; }
     double t13 = TG[i * ROWS_TG + g1];
     S[11 * LD + i] = t13;
     S[32 * LD + i] = 0x0.0p+0;
+    if (!(0x0.0p+0 >= 0.0 && 0x0.0p+0 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g2 = (long)0x0.0p+0;
-    if (!(g2 >= 0 && g2 < ROWS_NZ && 0x0.0p+0 == (double)g2)) { code = OOB; *err_env = i; return code; }
+    if (0x0.0p+0 != (double)g2) { code = OOB; *err_env = i; return code; }
     double t14 = NZ[i * ROWS_NZ + g2];
+    if (!(0x1.0000000000000p+0 >= 0.0 && 0x1.0000000000000p+0 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g3 = (long)0x1.0000000000000p+0;
-    if (!(g3 >= 0 && g3 < ROWS_NZ && 0x1.0000000000000p+0 == (double)g3)) { code = OOB; *err_env = i; return code; }
+    if (0x1.0000000000000p+0 != (double)g3) { code = OOB; *err_env = i; return code; }
     double t15 = NZ[i * ROWS_NZ + g3];
+    if (!(0x1.0000000000000p+1 >= 0.0 && 0x1.0000000000000p+1 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g4 = (long)0x1.0000000000000p+1;
-    if (!(g4 >= 0 && g4 < ROWS_NZ && 0x1.0000000000000p+1 == (double)g4)) { code = OOB; *err_env = i; return code; }
+    if (0x1.0000000000000p+1 != (double)g4) { code = OOB; *err_env = i; return code; }
     double t16 = NZ[i * ROWS_NZ + g4];
+    if (!(0x1.8000000000000p+1 >= 0.0 && 0x1.8000000000000p+1 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g5 = (long)0x1.8000000000000p+1;
-    if (!(g5 >= 0 && g5 < ROWS_NZ && 0x1.8000000000000p+1 == (double)g5)) { code = OOB; *err_env = i; return code; }
+    if (0x1.8000000000000p+1 != (double)g5) { code = OOB; *err_env = i; return code; }
     double t17 = NZ[i * ROWS_NZ + g5];
     double t18 = P[57 * PN + PI];
     double t19 = t18 * t14;
@@ -939,12 +949,14 @@ static int initial_height_kernel(const double *P, double *S, const double *NZ,
     int b46 = t45 < 0x0.0p+0;
     double t47 = t45 + t37;
     double t48 = b46 ? t47 : t45;
+    if (!(t44 >= 0.0 && t44 < (double)ROWS_HI)) { code = OOB; *err_env = i; return code; }
     long g6 = (long)t44;
-    if (!(g6 >= 0 && g6 < ROWS_HI && t44 == (double)g6)) { code = OOB; *err_env = i; return code; }
+    if (t44 != (double)g6) { code = OOB; *err_env = i; return code; }
     double t49 = HI[i * ROWS_HI + g6];
     double t50 = t39 * t49;
+    if (!(t48 >= 0.0 && t48 < (double)ROWS_HI)) { code = OOB; *err_env = i; return code; }
     long g7 = (long)t48;
-    if (!(g7 >= 0 && g7 < ROWS_HI && t48 == (double)g7)) { code = OOB; *err_env = i; return code; }
+    if (t48 != (double)g7) { code = OOB; *err_env = i; return code; }
     double t51 = HI[i * ROWS_HI + g7];
     double t52 = t40 * t51;
     double t53 = t50 + t52;
@@ -1170,7 +1182,8 @@ static PyObject *height_info_names[21];
 #define HEIGHT_NP 72
 #define HEIGHT_ADIM 2
 static int step_height_kernel(const double *P, double *S, const double *NZ,
-    double *HI, const double *TG, const double *TAB, const double *A, float *OBS,
+    double *HI, const double *TG, const double *TAB, long ROWS_TAB, const double *A,
+    float *OBS,
     long N, long LD, long PN, long ROWS_NZ, long ROWS_HI, long ROWS_TG,
     const long *ids, long m, long *err_env) {
   const long ADIM = 2;
@@ -1241,6 +1254,7 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t52 = t48 - 0x1.0000000000000p+0;
     long l53 = (t51 >= 0.0 && t51 < 4503599627370496.0) ? (((long)t51 > (long)t52) ? (long)t52 : (long)t51) : 0;
     double t54 = t51 - (double)l53;
+    if (!(l53 >= 0 && l53 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
     const double *r55 = TAB + l53 * ROW;
     double t56 = r55[0];
     double t57 = t56 * t54;
@@ -1419,6 +1433,7 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t230 = t48 - 0x1.0000000000000p+0;
     long l231 = (t229 >= 0.0 && t229 < 4503599627370496.0) ? (((long)t229 > (long)t230) ? (long)t230 : (long)t229) : 0;
     double t232 = t229 - (double)l231;
+    if (!(l231 >= 0 && l231 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
     const double *r233 = TAB + l231 * ROW;
     double t234 = r233[0];
     double t235 = t234 * t232;
@@ -1585,6 +1600,7 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t396 = t48 - 0x1.0000000000000p+0;
     long l397 = (t395 >= 0.0 && t395 < 4503599627370496.0) ? (((long)t395 > (long)t396) ? (long)t396 : (long)t395) : 0;
     double t398 = t395 - (double)l397;
+    if (!(l397 >= 0 && l397 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
     const double *r399 = TAB + l397 * ROW;
     double t400 = r399[0];
     double t401 = t400 * t398;
@@ -1751,6 +1767,7 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t562 = t48 - 0x1.0000000000000p+0;
     long l563 = (t561 >= 0.0 && t561 < 4503599627370496.0) ? (((long)t561 > (long)t562) ? (long)t562 : (long)t561) : 0;
     double t564 = t561 - (double)l563;
+    if (!(l563 >= 0 && l563 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
     const double *r565 = TAB + l563 * ROW;
     double t566 = r565[0];
     double t567 = t566 * t564;
@@ -1959,8 +1976,9 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t769 = wig_floordiv(t767, t768);
     double t770 = P[34 * PN + PI];
     double t771 = (t770 < t769) ? t770 : t769;
+    if (!(t771 >= 0.0 && t771 < (double)ROWS_TG)) { code = OOB; *err_env = i; return code; }
     long g1 = (long)t771;
-    if (!(g1 >= 0 && g1 < ROWS_TG && t771 == (double)g1)) { code = OOB; *err_env = i; return code; }
+    if (t771 != (double)g1) { code = OOB; *err_env = i; return code; }
     double t772 = TG[i * ROWS_TG + g1];
     double t773 = S[16 * LD + i];
     double t774 = t773 * 0x1.0000000000000p+2;
@@ -1968,20 +1986,24 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     double t776 = S[13 * LD + i];
     double t777 = S[14 * LD + i];
     double t778 = S[15 * LD + i];
+    if (!(t774 >= 0.0 && t774 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g2 = (long)t774;
-    if (!(g2 >= 0 && g2 < ROWS_NZ && t774 == (double)g2)) { code = OOB; *err_env = i; return code; }
+    if (t774 != (double)g2) { code = OOB; *err_env = i; return code; }
     double t779 = NZ[i * ROWS_NZ + g2];
     double t780 = t774 + 0x1.0000000000000p+0;
+    if (!(t780 >= 0.0 && t780 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g3 = (long)t780;
-    if (!(g3 >= 0 && g3 < ROWS_NZ && t780 == (double)g3)) { code = OOB; *err_env = i; return code; }
+    if (t780 != (double)g3) { code = OOB; *err_env = i; return code; }
     double t781 = NZ[i * ROWS_NZ + g3];
     double t782 = t774 + 0x1.0000000000000p+1;
+    if (!(t782 >= 0.0 && t782 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g4 = (long)t782;
-    if (!(g4 >= 0 && g4 < ROWS_NZ && t782 == (double)g4)) { code = OOB; *err_env = i; return code; }
+    if (t782 != (double)g4) { code = OOB; *err_env = i; return code; }
     double t783 = NZ[i * ROWS_NZ + g4];
     double t784 = t774 + 0x1.8000000000000p+1;
+    if (!(t784 >= 0.0 && t784 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g5 = (long)t784;
-    if (!(g5 >= 0 && g5 < ROWS_NZ && t784 == (double)g5)) { code = OOB; *err_env = i; return code; }
+    if (t784 != (double)g5) { code = OOB; *err_env = i; return code; }
     double t785 = NZ[i * ROWS_NZ + g5];
     double t786 = P[41 * PN + PI];
     double t787 = t786 * t775;
@@ -2032,8 +2054,9 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     int b832 = t830 >= t831;
     double t833 = t830 - t831;
     double t834 = b832 ? t833 : t830;
+    if (!(t834 >= 0.0 && t834 < (double)ROWS_HI)) { code = OOB; *err_env = i; return code; }
     long g6 = (long)t834;
-    if (!(g6 >= 0 && g6 < ROWS_HI && t834 == (double)g6)) { code = OOB; *err_env = i; return code; }
+    if (t834 != (double)g6) { code = OOB; *err_env = i; return code; }
     HI[i * ROWS_HI + g6] = t821;
     double t835 = P[36 * PN + PI];
     double t836 = P[38 * PN + PI];
@@ -2046,12 +2069,14 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
     int b843 = t842 < 0x0.0p+0;
     double t844 = t842 + t831;
     double t845 = b843 ? t844 : t842;
+    if (!(t841 >= 0.0 && t841 < (double)ROWS_HI)) { code = OOB; *err_env = i; return code; }
     long g7 = (long)t841;
-    if (!(g7 >= 0 && g7 < ROWS_HI && t841 == (double)g7)) { code = OOB; *err_env = i; return code; }
+    if (t841 != (double)g7) { code = OOB; *err_env = i; return code; }
     double t846 = HI[i * ROWS_HI + g7];
     double t847 = t836 * t846;
+    if (!(t845 >= 0.0 && t845 < (double)ROWS_HI)) { code = OOB; *err_env = i; return code; }
     long g8 = (long)t845;
-    if (!(g8 >= 0 && g8 < ROWS_HI && t845 == (double)g8)) { code = OOB; *err_env = i; return code; }
+    if (t845 != (double)g8) { code = OOB; *err_env = i; return code; }
     double t848 = HI[i * ROWS_HI + g8];
     double t849 = t837 * t848;
     double t850 = t847 + t849;
@@ -2277,24 +2302,29 @@ static int initial_flare_kernel(const double *P, double *S, const double *NZ,
     double t12 = t8 / t11;
     S[9 * LD + i] = t12;
     S[10 * LD + i] = 0x0.0p+0;
+    if (!(0x0.0p+0 >= 0.0 && 0x0.0p+0 < (double)ROWS_TG)) { code = OOB; *err_env = i; return code; }
     long g1 = (long)0x0.0p+0;
-    if (!(g1 >= 0 && g1 < ROWS_TG && 0x0.0p+0 == (double)g1)) { code = OOB; *err_env = i; return code; }
+    if (0x0.0p+0 != (double)g1) { code = OOB; *err_env = i; return code; }
     double t13 = TG[i * ROWS_TG + g1];
     S[11 * LD + i] = t13;
     S[32 * LD + i] = 0x0.0p+0;
     S[33 * LD + i] = 0x0.0p+0;
     S[34 * LD + i] = 0x0.0p+0;
+    if (!(0x0.0p+0 >= 0.0 && 0x0.0p+0 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g2 = (long)0x0.0p+0;
-    if (!(g2 >= 0 && g2 < ROWS_NZ && 0x0.0p+0 == (double)g2)) { code = OOB; *err_env = i; return code; }
+    if (0x0.0p+0 != (double)g2) { code = OOB; *err_env = i; return code; }
     double t14 = NZ[i * ROWS_NZ + g2];
+    if (!(0x1.0000000000000p+0 >= 0.0 && 0x1.0000000000000p+0 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g3 = (long)0x1.0000000000000p+0;
-    if (!(g3 >= 0 && g3 < ROWS_NZ && 0x1.0000000000000p+0 == (double)g3)) { code = OOB; *err_env = i; return code; }
+    if (0x1.0000000000000p+0 != (double)g3) { code = OOB; *err_env = i; return code; }
     double t15 = NZ[i * ROWS_NZ + g3];
+    if (!(0x1.0000000000000p+1 >= 0.0 && 0x1.0000000000000p+1 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g4 = (long)0x1.0000000000000p+1;
-    if (!(g4 >= 0 && g4 < ROWS_NZ && 0x1.0000000000000p+1 == (double)g4)) { code = OOB; *err_env = i; return code; }
+    if (0x1.0000000000000p+1 != (double)g4) { code = OOB; *err_env = i; return code; }
     double t16 = NZ[i * ROWS_NZ + g4];
+    if (!(0x1.8000000000000p+1 >= 0.0 && 0x1.8000000000000p+1 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g5 = (long)0x1.8000000000000p+1;
-    if (!(g5 >= 0 && g5 < ROWS_NZ && 0x1.8000000000000p+1 == (double)g5)) { code = OOB; *err_env = i; return code; }
+    if (0x1.8000000000000p+1 != (double)g5) { code = OOB; *err_env = i; return code; }
     double t17 = NZ[i * ROWS_NZ + g5];
     double t18 = P[57 * PN + PI];
     double t19 = t18 * t14;
@@ -2334,12 +2364,14 @@ static int initial_flare_kernel(const double *P, double *S, const double *NZ,
     int b46 = t45 < 0x0.0p+0;
     double t47 = t45 + t37;
     double t48 = b46 ? t47 : t45;
+    if (!(t44 >= 0.0 && t44 < (double)ROWS_HI)) { code = OOB; *err_env = i; return code; }
     long g6 = (long)t44;
-    if (!(g6 >= 0 && g6 < ROWS_HI && t44 == (double)g6)) { code = OOB; *err_env = i; return code; }
+    if (t44 != (double)g6) { code = OOB; *err_env = i; return code; }
     double t49 = HI[i * ROWS_HI + g6];
     double t50 = t39 * t49;
+    if (!(t48 >= 0.0 && t48 < (double)ROWS_HI)) { code = OOB; *err_env = i; return code; }
     long g7 = (long)t48;
-    if (!(g7 >= 0 && g7 < ROWS_HI && t48 == (double)g7)) { code = OOB; *err_env = i; return code; }
+    if (t48 != (double)g7) { code = OOB; *err_env = i; return code; }
     double t51 = HI[i * ROWS_HI + g7];
     double t52 = t40 * t51;
     double t53 = t50 + t52;
@@ -2570,7 +2602,8 @@ static PyObject *flare_info_names[23];
 #define FLARE_NP 73
 #define FLARE_ADIM 2
 static int step_flare_kernel(const double *P, double *S, const double *NZ,
-    double *HI, const double *TG, const double *TAB, const double *A, float *OBS,
+    double *HI, const double *TG, const double *TAB, long ROWS_TAB, const double *A,
+    float *OBS,
     long N, long LD, long PN, long ROWS_NZ, long ROWS_HI, long ROWS_TG,
     const long *ids, long m, long *err_env) {
   const long ADIM = 2;
@@ -2641,6 +2674,7 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t52 = t48 - 0x1.0000000000000p+0;
     long l53 = (t51 >= 0.0 && t51 < 4503599627370496.0) ? (((long)t51 > (long)t52) ? (long)t52 : (long)t51) : 0;
     double t54 = t51 - (double)l53;
+    if (!(l53 >= 0 && l53 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
     const double *r55 = TAB + l53 * ROW;
     double t56 = r55[0];
     double t57 = t56 * t54;
@@ -2819,6 +2853,7 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t230 = t48 - 0x1.0000000000000p+0;
     long l231 = (t229 >= 0.0 && t229 < 4503599627370496.0) ? (((long)t229 > (long)t230) ? (long)t230 : (long)t229) : 0;
     double t232 = t229 - (double)l231;
+    if (!(l231 >= 0 && l231 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
     const double *r233 = TAB + l231 * ROW;
     double t234 = r233[0];
     double t235 = t234 * t232;
@@ -2985,6 +3020,7 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t396 = t48 - 0x1.0000000000000p+0;
     long l397 = (t395 >= 0.0 && t395 < 4503599627370496.0) ? (((long)t395 > (long)t396) ? (long)t396 : (long)t395) : 0;
     double t398 = t395 - (double)l397;
+    if (!(l397 >= 0 && l397 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
     const double *r399 = TAB + l397 * ROW;
     double t400 = r399[0];
     double t401 = t400 * t398;
@@ -3151,6 +3187,7 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t562 = t48 - 0x1.0000000000000p+0;
     long l563 = (t561 >= 0.0 && t561 < 4503599627370496.0) ? (((long)t561 > (long)t562) ? (long)t562 : (long)t561) : 0;
     double t564 = t561 - (double)l563;
+    if (!(l563 >= 0 && l563 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
     const double *r565 = TAB + l563 * ROW;
     double t566 = r565[0];
     double t567 = t566 * t564;
@@ -3359,8 +3396,9 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t769 = wig_floordiv(t767, t768);
     double t770 = P[34 * PN + PI];
     double t771 = (t770 < t769) ? t770 : t769;
+    if (!(t771 >= 0.0 && t771 < (double)ROWS_TG)) { code = OOB; *err_env = i; return code; }
     long g1 = (long)t771;
-    if (!(g1 >= 0 && g1 < ROWS_TG && t771 == (double)g1)) { code = OOB; *err_env = i; return code; }
+    if (t771 != (double)g1) { code = OOB; *err_env = i; return code; }
     double t772 = TG[i * ROWS_TG + g1];
     double t773 = S[16 * LD + i];
     double t774 = t773 * 0x1.0000000000000p+2;
@@ -3368,20 +3406,24 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     double t776 = S[13 * LD + i];
     double t777 = S[14 * LD + i];
     double t778 = S[15 * LD + i];
+    if (!(t774 >= 0.0 && t774 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g2 = (long)t774;
-    if (!(g2 >= 0 && g2 < ROWS_NZ && t774 == (double)g2)) { code = OOB; *err_env = i; return code; }
+    if (t774 != (double)g2) { code = OOB; *err_env = i; return code; }
     double t779 = NZ[i * ROWS_NZ + g2];
     double t780 = t774 + 0x1.0000000000000p+0;
+    if (!(t780 >= 0.0 && t780 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g3 = (long)t780;
-    if (!(g3 >= 0 && g3 < ROWS_NZ && t780 == (double)g3)) { code = OOB; *err_env = i; return code; }
+    if (t780 != (double)g3) { code = OOB; *err_env = i; return code; }
     double t781 = NZ[i * ROWS_NZ + g3];
     double t782 = t774 + 0x1.0000000000000p+1;
+    if (!(t782 >= 0.0 && t782 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g4 = (long)t782;
-    if (!(g4 >= 0 && g4 < ROWS_NZ && t782 == (double)g4)) { code = OOB; *err_env = i; return code; }
+    if (t782 != (double)g4) { code = OOB; *err_env = i; return code; }
     double t783 = NZ[i * ROWS_NZ + g4];
     double t784 = t774 + 0x1.8000000000000p+1;
+    if (!(t784 >= 0.0 && t784 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g5 = (long)t784;
-    if (!(g5 >= 0 && g5 < ROWS_NZ && t784 == (double)g5)) { code = OOB; *err_env = i; return code; }
+    if (t784 != (double)g5) { code = OOB; *err_env = i; return code; }
     double t785 = NZ[i * ROWS_NZ + g5];
     double t786 = P[41 * PN + PI];
     double t787 = t786 * t775;
@@ -3432,8 +3474,9 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     int b832 = t830 >= t831;
     double t833 = t830 - t831;
     double t834 = b832 ? t833 : t830;
+    if (!(t834 >= 0.0 && t834 < (double)ROWS_HI)) { code = OOB; *err_env = i; return code; }
     long g6 = (long)t834;
-    if (!(g6 >= 0 && g6 < ROWS_HI && t834 == (double)g6)) { code = OOB; *err_env = i; return code; }
+    if (t834 != (double)g6) { code = OOB; *err_env = i; return code; }
     HI[i * ROWS_HI + g6] = t821;
     double t835 = P[36 * PN + PI];
     double t836 = P[38 * PN + PI];
@@ -3446,12 +3489,14 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
     int b843 = t842 < 0x0.0p+0;
     double t844 = t842 + t831;
     double t845 = b843 ? t844 : t842;
+    if (!(t841 >= 0.0 && t841 < (double)ROWS_HI)) { code = OOB; *err_env = i; return code; }
     long g7 = (long)t841;
-    if (!(g7 >= 0 && g7 < ROWS_HI && t841 == (double)g7)) { code = OOB; *err_env = i; return code; }
+    if (t841 != (double)g7) { code = OOB; *err_env = i; return code; }
     double t846 = HI[i * ROWS_HI + g7];
     double t847 = t836 * t846;
+    if (!(t845 >= 0.0 && t845 < (double)ROWS_HI)) { code = OOB; *err_env = i; return code; }
     long g8 = (long)t845;
-    if (!(g8 >= 0 && g8 < ROWS_HI && t845 == (double)g8)) { code = OOB; *err_env = i; return code; }
+    if (t845 != (double)g8) { code = OOB; *err_env = i; return code; }
     double t848 = HI[i * ROWS_HI + g8];
     double t849 = t837 * t848;
     double t850 = t847 + t849;
@@ -3698,22 +3743,27 @@ static int initial_thrust_altitude_kernel(const double *P, double *S, const doub
     double t12 = t8 / t11;
     S[9 * LD + i] = t12;
     S[10 * LD + i] = 0x0.0p+0;
+    if (!(0x0.0p+0 >= 0.0 && 0x0.0p+0 < (double)ROWS_TG)) { code = OOB; *err_env = i; return code; }
     long g1 = (long)0x0.0p+0;
-    if (!(g1 >= 0 && g1 < ROWS_TG && 0x0.0p+0 == (double)g1)) { code = OOB; *err_env = i; return code; }
+    if (0x0.0p+0 != (double)g1) { code = OOB; *err_env = i; return code; }
     double t13 = TG[i * ROWS_TG + g1];
     S[11 * LD + i] = t13;
     S[32 * LD + i] = 0x0.0p+0;
+    if (!(0x0.0p+0 >= 0.0 && 0x0.0p+0 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g2 = (long)0x0.0p+0;
-    if (!(g2 >= 0 && g2 < ROWS_NZ && 0x0.0p+0 == (double)g2)) { code = OOB; *err_env = i; return code; }
+    if (0x0.0p+0 != (double)g2) { code = OOB; *err_env = i; return code; }
     double t14 = NZ[i * ROWS_NZ + g2];
+    if (!(0x1.0000000000000p+0 >= 0.0 && 0x1.0000000000000p+0 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g3 = (long)0x1.0000000000000p+0;
-    if (!(g3 >= 0 && g3 < ROWS_NZ && 0x1.0000000000000p+0 == (double)g3)) { code = OOB; *err_env = i; return code; }
+    if (0x1.0000000000000p+0 != (double)g3) { code = OOB; *err_env = i; return code; }
     double t15 = NZ[i * ROWS_NZ + g3];
+    if (!(0x1.0000000000000p+1 >= 0.0 && 0x1.0000000000000p+1 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g4 = (long)0x1.0000000000000p+1;
-    if (!(g4 >= 0 && g4 < ROWS_NZ && 0x1.0000000000000p+1 == (double)g4)) { code = OOB; *err_env = i; return code; }
+    if (0x1.0000000000000p+1 != (double)g4) { code = OOB; *err_env = i; return code; }
     double t16 = NZ[i * ROWS_NZ + g4];
+    if (!(0x1.8000000000000p+1 >= 0.0 && 0x1.8000000000000p+1 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g5 = (long)0x1.8000000000000p+1;
-    if (!(g5 >= 0 && g5 < ROWS_NZ && 0x1.8000000000000p+1 == (double)g5)) { code = OOB; *err_env = i; return code; }
+    if (0x1.8000000000000p+1 != (double)g5) { code = OOB; *err_env = i; return code; }
     double t17 = NZ[i * ROWS_NZ + g5];
     double t18 = P[57 * PN + PI];
     double t19 = t18 * t14;
@@ -3753,12 +3803,14 @@ static int initial_thrust_altitude_kernel(const double *P, double *S, const doub
     int b46 = t45 < 0x0.0p+0;
     double t47 = t45 + t37;
     double t48 = b46 ? t47 : t45;
+    if (!(t44 >= 0.0 && t44 < (double)ROWS_HI)) { code = OOB; *err_env = i; return code; }
     long g6 = (long)t44;
-    if (!(g6 >= 0 && g6 < ROWS_HI && t44 == (double)g6)) { code = OOB; *err_env = i; return code; }
+    if (t44 != (double)g6) { code = OOB; *err_env = i; return code; }
     double t49 = HI[i * ROWS_HI + g6];
     double t50 = t39 * t49;
+    if (!(t48 >= 0.0 && t48 < (double)ROWS_HI)) { code = OOB; *err_env = i; return code; }
     long g7 = (long)t48;
-    if (!(g7 >= 0 && g7 < ROWS_HI && t48 == (double)g7)) { code = OOB; *err_env = i; return code; }
+    if (t48 != (double)g7) { code = OOB; *err_env = i; return code; }
     double t51 = HI[i * ROWS_HI + g7];
     double t52 = t40 * t51;
     double t53 = t50 + t52;
@@ -3984,7 +4036,8 @@ static PyObject *thrust_altitude_info_names[21];
 #define THRUST_ALTITUDE_NP 72
 #define THRUST_ALTITUDE_ADIM 1
 static int step_thrust_altitude_kernel(const double *P, double *S, const double *NZ,
-    double *HI, const double *TG, const double *TAB, const double *A, float *OBS,
+    double *HI, const double *TG, const double *TAB, long ROWS_TAB, const double *A,
+    float *OBS,
     long N, long LD, long PN, long ROWS_NZ, long ROWS_HI, long ROWS_TG,
     const long *ids, long m, long *err_env) {
   const long ADIM = 1;
@@ -4046,6 +4099,7 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t44 = t40 - 0x1.0000000000000p+0;
     long l45 = (t43 >= 0.0 && t43 < 4503599627370496.0) ? (((long)t43 > (long)t44) ? (long)t44 : (long)t43) : 0;
     double t46 = t43 - (double)l45;
+    if (!(l45 >= 0 && l45 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
     const double *r47 = TAB + l45 * ROW;
     double t48 = r47[0];
     double t49 = t48 * t46;
@@ -4224,6 +4278,7 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t222 = t40 - 0x1.0000000000000p+0;
     long l223 = (t221 >= 0.0 && t221 < 4503599627370496.0) ? (((long)t221 > (long)t222) ? (long)t222 : (long)t221) : 0;
     double t224 = t221 - (double)l223;
+    if (!(l223 >= 0 && l223 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
     const double *r225 = TAB + l223 * ROW;
     double t226 = r225[0];
     double t227 = t226 * t224;
@@ -4390,6 +4445,7 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t388 = t40 - 0x1.0000000000000p+0;
     long l389 = (t387 >= 0.0 && t387 < 4503599627370496.0) ? (((long)t387 > (long)t388) ? (long)t388 : (long)t387) : 0;
     double t390 = t387 - (double)l389;
+    if (!(l389 >= 0 && l389 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
     const double *r391 = TAB + l389 * ROW;
     double t392 = r391[0];
     double t393 = t392 * t390;
@@ -4556,6 +4612,7 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t554 = t40 - 0x1.0000000000000p+0;
     long l555 = (t553 >= 0.0 && t553 < 4503599627370496.0) ? (((long)t553 > (long)t554) ? (long)t554 : (long)t553) : 0;
     double t556 = t553 - (double)l555;
+    if (!(l555 >= 0 && l555 < ROWS_TAB)) { code = OOB; *err_env = i; return code; }
     const double *r557 = TAB + l555 * ROW;
     double t558 = r557[0];
     double t559 = t558 * t556;
@@ -4764,8 +4821,9 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t761 = wig_floordiv(t759, t760);
     double t762 = P[34 * PN + PI];
     double t763 = (t762 < t761) ? t762 : t761;
+    if (!(t763 >= 0.0 && t763 < (double)ROWS_TG)) { code = OOB; *err_env = i; return code; }
     long g1 = (long)t763;
-    if (!(g1 >= 0 && g1 < ROWS_TG && t763 == (double)g1)) { code = OOB; *err_env = i; return code; }
+    if (t763 != (double)g1) { code = OOB; *err_env = i; return code; }
     double t764 = TG[i * ROWS_TG + g1];
     double t765 = S[16 * LD + i];
     double t766 = t765 * 0x1.0000000000000p+2;
@@ -4773,20 +4831,24 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     double t768 = S[13 * LD + i];
     double t769 = S[14 * LD + i];
     double t770 = S[15 * LD + i];
+    if (!(t766 >= 0.0 && t766 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g2 = (long)t766;
-    if (!(g2 >= 0 && g2 < ROWS_NZ && t766 == (double)g2)) { code = OOB; *err_env = i; return code; }
+    if (t766 != (double)g2) { code = OOB; *err_env = i; return code; }
     double t771 = NZ[i * ROWS_NZ + g2];
     double t772 = t766 + 0x1.0000000000000p+0;
+    if (!(t772 >= 0.0 && t772 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g3 = (long)t772;
-    if (!(g3 >= 0 && g3 < ROWS_NZ && t772 == (double)g3)) { code = OOB; *err_env = i; return code; }
+    if (t772 != (double)g3) { code = OOB; *err_env = i; return code; }
     double t773 = NZ[i * ROWS_NZ + g3];
     double t774 = t766 + 0x1.0000000000000p+1;
+    if (!(t774 >= 0.0 && t774 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g4 = (long)t774;
-    if (!(g4 >= 0 && g4 < ROWS_NZ && t774 == (double)g4)) { code = OOB; *err_env = i; return code; }
+    if (t774 != (double)g4) { code = OOB; *err_env = i; return code; }
     double t775 = NZ[i * ROWS_NZ + g4];
     double t776 = t766 + 0x1.8000000000000p+1;
+    if (!(t776 >= 0.0 && t776 < (double)ROWS_NZ)) { code = OOB; *err_env = i; return code; }
     long g5 = (long)t776;
-    if (!(g5 >= 0 && g5 < ROWS_NZ && t776 == (double)g5)) { code = OOB; *err_env = i; return code; }
+    if (t776 != (double)g5) { code = OOB; *err_env = i; return code; }
     double t777 = NZ[i * ROWS_NZ + g5];
     double t778 = P[41 * PN + PI];
     double t779 = t778 * t767;
@@ -4837,8 +4899,9 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     int b824 = t822 >= t823;
     double t825 = t822 - t823;
     double t826 = b824 ? t825 : t822;
+    if (!(t826 >= 0.0 && t826 < (double)ROWS_HI)) { code = OOB; *err_env = i; return code; }
     long g6 = (long)t826;
-    if (!(g6 >= 0 && g6 < ROWS_HI && t826 == (double)g6)) { code = OOB; *err_env = i; return code; }
+    if (t826 != (double)g6) { code = OOB; *err_env = i; return code; }
     HI[i * ROWS_HI + g6] = t813;
     double t827 = P[36 * PN + PI];
     double t828 = P[38 * PN + PI];
@@ -4851,12 +4914,14 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
     int b835 = t834 < 0x0.0p+0;
     double t836 = t834 + t823;
     double t837 = b835 ? t836 : t834;
+    if (!(t833 >= 0.0 && t833 < (double)ROWS_HI)) { code = OOB; *err_env = i; return code; }
     long g7 = (long)t833;
-    if (!(g7 >= 0 && g7 < ROWS_HI && t833 == (double)g7)) { code = OOB; *err_env = i; return code; }
+    if (t833 != (double)g7) { code = OOB; *err_env = i; return code; }
     double t838 = HI[i * ROWS_HI + g7];
     double t839 = t828 * t838;
+    if (!(t837 >= 0.0 && t837 < (double)ROWS_HI)) { code = OOB; *err_env = i; return code; }
     long g8 = (long)t837;
-    if (!(g8 >= 0 && g8 < ROWS_HI && t837 == (double)g8)) { code = OOB; *err_env = i; return code; }
+    if (t837 != (double)g8) { code = OOB; *err_env = i; return code; }
     double t840 = HI[i * ROWS_HI + g8];
     double t841 = t829 * t840;
     double t842 = t839 + t841;
@@ -5071,7 +5136,8 @@ static PyObject *py_rk4_rows(PyObject *self, PyObject *args) {
     long env = -1;
     int code;
     Py_BEGIN_ALLOW_THREADS
-    code = rk4_kernel(b[0].buf, b[1].buf, b[2].buf, (long)n, b[3].buf, b[4].buf, b[5].buf,
+    code = rk4_kernel(b[0].buf, b[1].buf, (long)(b[1].len / (ROW * 8)), b[2].buf, (long)n,
+                      b[3].buf, b[4].buf, b[5].buf,
                       b[6].buf, b[7].buf, dt, substeps, &env);
     Py_END_ALLOW_THREADS
     res = Py_BuildValue("(il)", code, env);
@@ -5147,7 +5213,8 @@ static PyObject *py_step_height(PyObject *self, PyObject *args) {
     int code;
     Py_BEGIN_ALLOW_THREADS
     code = step_height_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                            b[6].buf, b[7].buf, (long)n, ld, pn, (long)(b[2].len / 8 / n),
+                            (long)(b[5].len / (ROW * 8)), b[6].buf, b[7].buf, (long)n, ld, pn,
+                            (long)(b[2].len / 8 / n),
                             (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids, (long)m,
                             &env);
     Py_END_ALLOW_THREADS
@@ -5363,7 +5430,8 @@ static PyObject *py_step_flare(PyObject *self, PyObject *args) {
     int code;
     Py_BEGIN_ALLOW_THREADS
     code = step_flare_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                            b[6].buf, b[7].buf, (long)n, ld, pn, (long)(b[2].len / 8 / n),
+                            (long)(b[5].len / (ROW * 8)), b[6].buf, b[7].buf, (long)n, ld, pn,
+                            (long)(b[2].len / 8 / n),
                             (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids, (long)m,
                             &env);
     Py_END_ALLOW_THREADS
@@ -5579,7 +5647,8 @@ static PyObject *py_step_thrust_altitude(PyObject *self, PyObject *args) {
     int code;
     Py_BEGIN_ALLOW_THREADS
     code = step_thrust_altitude_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                            b[6].buf, b[7].buf, (long)n, ld, pn, (long)(b[2].len / 8 / n),
+                            (long)(b[5].len / (ROW * 8)), b[6].buf, b[7].buf, (long)n, ld, pn,
+                            (long)(b[2].len / 8 / n),
                             (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids, (long)m,
                             &env);
     Py_END_ALLOW_THREADS

@@ -55,6 +55,8 @@ def rk4(K, TAB, Y, thr, de, agw, agt, ug, dt):
     if t37 > t36:
         t37 = int(t36)
     t38 = t35 - t37
+    if not 0 <= t37 < len(TAB):
+        return 999
     t39 = TAB[t37]
     t49 = ((((((t39[0]) * t38) + (t39[1])) * t38) + (t39[2])) * t38) + (t39[3])
     t120 = _sin(t8)
@@ -99,6 +101,8 @@ def rk4(K, TAB, Y, thr, de, agw, agt, ug, dt):
     if t215 > t214:
         t215 = int(t214)
     t216 = t213 - t215
+    if not 0 <= t215 < len(TAB):
+        return 999
     t217 = TAB[t215]
     t227 = ((((((t217[0]) * t216) + (t217[1])) * t216) + (t217[2])) * t216) + (t217[3])
     t298 = _sin(t202)
@@ -131,6 +135,8 @@ def rk4(K, TAB, Y, thr, de, agw, agt, ug, dt):
     if t381 > t380:
         t381 = int(t380)
     t382 = t379 - t381
+    if not 0 <= t381 < len(TAB):
+        return 999
     t383 = TAB[t381]
     t393 = ((((((t383[0]) * t382) + (t383[1])) * t382) + (t383[2])) * t382) + (t383[3])
     t464 = _sin(t368)
@@ -163,6 +169,8 @@ def rk4(K, TAB, Y, thr, de, agw, agt, ug, dt):
     if t547 > t546:
         t547 = int(t546)
     t548 = t545 - t547
+    if not 0 <= t547 < len(TAB):
+        return 999
     t549 = TAB[t547]
     t559 = ((((((t549[0]) * t548) + (t549[1])) * t548) + (t549[2])) * t548) + (t549[3])
     t630 = _sin(t534)
@@ -253,6 +261,8 @@ def step_height(P, S, NZ, HI, TG, TAB, O, a0, a1):
     if t53 > t52:
         t53 = int(t52)
     t54 = t51 - t53
+    if not 0 <= t53 < len(TAB):
+        return 999
     t55 = TAB[t53]
     t65 = ((((((t55[0]) * t54) + (t55[1])) * t54) + (t55[2])) * t54) + (t55[3])
     t136 = _sin(t20)
@@ -297,6 +307,8 @@ def step_height(P, S, NZ, HI, TG, TAB, O, a0, a1):
     if t231 > t230:
         t231 = int(t230)
     t232 = t229 - t231
+    if not 0 <= t231 < len(TAB):
+        return 999
     t233 = TAB[t231]
     t243 = ((((((t233[0]) * t232) + (t233[1])) * t232) + (t233[2])) * t232) + (t233[3])
     t314 = _sin(t218)
@@ -329,6 +341,8 @@ def step_height(P, S, NZ, HI, TG, TAB, O, a0, a1):
     if t397 > t396:
         t397 = int(t396)
     t398 = t395 - t397
+    if not 0 <= t397 < len(TAB):
+        return 999
     t399 = TAB[t397]
     t409 = ((((((t399[0]) * t398) + (t399[1])) * t398) + (t399[2])) * t398) + (t399[3])
     t480 = _sin(t384)
@@ -361,6 +375,8 @@ def step_height(P, S, NZ, HI, TG, TAB, O, a0, a1):
     if t563 > t562:
         t563 = int(t562)
     t564 = t561 - t563
+    if not 0 <= t563 < len(TAB):
+        return 999
     t565 = TAB[t563]
     t575 = ((((((t565[0]) * t564) + (t565[1])) * t564) + (t565[2])) * t564) + (t565[3])
     t646 = _sin(t550)
@@ -392,30 +408,40 @@ def step_height(P, S, NZ, HI, TG, TAB, O, a0, a1):
     t769 = t767 // (P[33])
     t770 = P[34]
     t771 = t770 if t770 < t769 else t769
+    if not 0.0 <= t771 < len(TG):
+        return 999
     g1 = int(t771)
-    if not (0 <= g1 < len(TG) and g1 == t771):
+    if g1 != t771:
         return 999
     t772 = TG[g1]
     t773 = S[16]
     t774 = t773 * 4.0
     t775 = S[12]
     t776 = S[13]
+    if not 0.0 <= t774 < len(NZ):
+        return 999
     g2 = int(t774)
-    if not (0 <= g2 < len(NZ) and g2 == t774):
+    if g2 != t774:
         return 999
     t779 = NZ[g2]
     t780 = t774 + 1.0
+    if not 0.0 <= t780 < len(NZ):
+        return 999
     g3 = int(t780)
-    if not (0 <= g3 < len(NZ) and g3 == t780):
+    if g3 != t780:
         return 999
     t781 = NZ[g3]
     t782 = t774 + 2.0
+    if not 0.0 <= t782 < len(NZ):
+        return 999
     g4 = int(t782)
-    if not (0 <= g4 < len(NZ) and g4 == t782):
+    if g4 != t782:
         return 999
     t784 = t774 + 3.0
+    if not 0.0 <= t784 < len(NZ):
+        return 999
     g5 = int(t784)
-    if not (0 <= g5 < len(NZ) and g5 == t784):
+    if g5 != t784:
         return 999
     t821 = ((((((P[45]) * t775) + ((P[46]) * t776)) + ((P[47]) * (S[14]))) + ((P[52]) * t779)) + ((P[53]) * t781)) + ((P[54]) * (NZ[g4]))
     t826 = ((P[48]) * (S[15])) + ((P[55]) * (NZ[g5]))
@@ -425,19 +451,25 @@ def step_height(P, S, NZ, HI, TG, TAB, O, a0, a1):
     t793 = (((P[41]) * t775) + ((P[42]) * t776)) + ((P[49]) * t779)
     t804 = ((((P[43]) * t775) + ((P[44]) * t776)) + ((P[50]) * t779)) + ((P[51]) * t781)
     t828 = (P[56]) * t826
+    if not 0.0 <= t834 < len(HI):
+        return 999
     g6 = int(t834)
-    if not (0 <= g6 < len(HI) and g6 == t834):
+    if g6 != t834:
         return 999
     HI[g6] = t821
     t838 = t834 - (P[36])
     t841 = (t838 + t831) if (t838 < 0.0) else t838
     t842 = t841 - 1.0
+    if not 0.0 <= t841 < len(HI):
+        return 999
     g7 = int(t841)
-    if not (0 <= g7 < len(HI) and g7 == t841):
+    if g7 != t841:
         return 999
     t845 = (t842 + t831) if (t842 < 0.0) else t842
+    if not 0.0 <= t845 < len(HI):
+        return 999
     g8 = int(t845)
-    if not (0 <= g8 < len(HI) and g8 == t845):
+    if g8 != t845:
         return 999
     t854 = P[69]
     t855 = (t754 - (P[68])) * t854
@@ -565,25 +597,35 @@ def initial_height(P, S, NZ, HI, TG, O, y0, y1, y2, y3, y4, y5, thr, de):
     t12 = t8 / (P[25])
     S[9] = t12
     S[10] = 0.0
+    if not 0.0 <= 0.0 < len(TG):
+        return 999
     g1 = int(0.0)
-    if not (0 <= g1 < len(TG) and g1 == 0.0):
+    if g1 != 0.0:
         return 999
     t13 = TG[g1]
     S[11] = t13
     S[32] = 0.0
+    if not 0.0 <= 0.0 < len(NZ):
+        return 999
     g2 = int(0.0)
-    if not (0 <= g2 < len(NZ) and g2 == 0.0):
+    if g2 != 0.0:
         return 999
     t14 = NZ[g2]
+    if not 0.0 <= 1.0 < len(NZ):
+        return 999
     g3 = int(1.0)
-    if not (0 <= g3 < len(NZ) and g3 == 1.0):
+    if g3 != 1.0:
         return 999
     t15 = NZ[g3]
+    if not 0.0 <= 2.0 < len(NZ):
+        return 999
     g4 = int(2.0)
-    if not (0 <= g4 < len(NZ) and g4 == 2.0):
+    if g4 != 2.0:
+        return 999
+    if not 0.0 <= 3.0 < len(NZ):
         return 999
     g5 = int(3.0)
-    if not (0 <= g5 < len(NZ) and g5 == 3.0):
+    if g5 != 3.0:
         return 999
     t32 = (((P[60]) * t14) + ((P[61]) * t15)) + ((P[62]) * (NZ[g4]))
     t34 = (P[63]) * (NZ[g5])
@@ -601,12 +643,16 @@ def initial_height(P, S, NZ, HI, TG, O, y0, y1, y2, y3, y4, y5, thr, de):
     t41 = 0.0 - (P[36])
     t44 = (t41 + t37) if (t41 < 0.0) else t41
     t45 = t44 - 1.0
+    if not 0.0 <= t44 < len(HI):
+        return 999
     g6 = int(t44)
-    if not (0 <= g6 < len(HI) and g6 == t44):
+    if g6 != t44:
         return 999
     t48 = (t45 + t37) if (t45 < 0.0) else t45
+    if not 0.0 <= t48 < len(HI):
+        return 999
     g7 = int(t48)
-    if not (0 <= g7 < len(HI) and g7 == t48):
+    if g7 != t48:
         return 999
     t57 = P[69]
     t58 = (t6 - (P[68])) * t57
@@ -775,6 +821,8 @@ def step_flare(P, S, NZ, HI, TG, TAB, O, a0, a1):
     if t53 > t52:
         t53 = int(t52)
     t54 = t51 - t53
+    if not 0 <= t53 < len(TAB):
+        return 999
     t55 = TAB[t53]
     t65 = ((((((t55[0]) * t54) + (t55[1])) * t54) + (t55[2])) * t54) + (t55[3])
     t136 = _sin(t20)
@@ -819,6 +867,8 @@ def step_flare(P, S, NZ, HI, TG, TAB, O, a0, a1):
     if t231 > t230:
         t231 = int(t230)
     t232 = t229 - t231
+    if not 0 <= t231 < len(TAB):
+        return 999
     t233 = TAB[t231]
     t243 = ((((((t233[0]) * t232) + (t233[1])) * t232) + (t233[2])) * t232) + (t233[3])
     t314 = _sin(t218)
@@ -851,6 +901,8 @@ def step_flare(P, S, NZ, HI, TG, TAB, O, a0, a1):
     if t397 > t396:
         t397 = int(t396)
     t398 = t395 - t397
+    if not 0 <= t397 < len(TAB):
+        return 999
     t399 = TAB[t397]
     t409 = ((((((t399[0]) * t398) + (t399[1])) * t398) + (t399[2])) * t398) + (t399[3])
     t480 = _sin(t384)
@@ -883,6 +935,8 @@ def step_flare(P, S, NZ, HI, TG, TAB, O, a0, a1):
     if t563 > t562:
         t563 = int(t562)
     t564 = t561 - t563
+    if not 0 <= t563 < len(TAB):
+        return 999
     t565 = TAB[t563]
     t575 = ((((((t565[0]) * t564) + (t565[1])) * t564) + (t565[2])) * t564) + (t565[3])
     t646 = _sin(t550)
@@ -914,30 +968,40 @@ def step_flare(P, S, NZ, HI, TG, TAB, O, a0, a1):
     t769 = t767 // (P[33])
     t770 = P[34]
     t771 = t770 if t770 < t769 else t769
+    if not 0.0 <= t771 < len(TG):
+        return 999
     g1 = int(t771)
-    if not (0 <= g1 < len(TG) and g1 == t771):
+    if g1 != t771:
         return 999
     t772 = TG[g1]
     t773 = S[16]
     t774 = t773 * 4.0
     t775 = S[12]
     t776 = S[13]
+    if not 0.0 <= t774 < len(NZ):
+        return 999
     g2 = int(t774)
-    if not (0 <= g2 < len(NZ) and g2 == t774):
+    if g2 != t774:
         return 999
     t779 = NZ[g2]
     t780 = t774 + 1.0
+    if not 0.0 <= t780 < len(NZ):
+        return 999
     g3 = int(t780)
-    if not (0 <= g3 < len(NZ) and g3 == t780):
+    if g3 != t780:
         return 999
     t781 = NZ[g3]
     t782 = t774 + 2.0
+    if not 0.0 <= t782 < len(NZ):
+        return 999
     g4 = int(t782)
-    if not (0 <= g4 < len(NZ) and g4 == t782):
+    if g4 != t782:
         return 999
     t784 = t774 + 3.0
+    if not 0.0 <= t784 < len(NZ):
+        return 999
     g5 = int(t784)
-    if not (0 <= g5 < len(NZ) and g5 == t784):
+    if g5 != t784:
         return 999
     t821 = ((((((P[45]) * t775) + ((P[46]) * t776)) + ((P[47]) * (S[14]))) + ((P[52]) * t779)) + ((P[53]) * t781)) + ((P[54]) * (NZ[g4]))
     t826 = ((P[48]) * (S[15])) + ((P[55]) * (NZ[g5]))
@@ -947,19 +1011,25 @@ def step_flare(P, S, NZ, HI, TG, TAB, O, a0, a1):
     t793 = (((P[41]) * t775) + ((P[42]) * t776)) + ((P[49]) * t779)
     t804 = ((((P[43]) * t775) + ((P[44]) * t776)) + ((P[50]) * t779)) + ((P[51]) * t781)
     t828 = (P[56]) * t826
+    if not 0.0 <= t834 < len(HI):
+        return 999
     g6 = int(t834)
-    if not (0 <= g6 < len(HI) and g6 == t834):
+    if g6 != t834:
         return 999
     HI[g6] = t821
     t838 = t834 - (P[36])
     t841 = (t838 + t831) if (t838 < 0.0) else t838
     t842 = t841 - 1.0
+    if not 0.0 <= t841 < len(HI):
+        return 999
     g7 = int(t841)
-    if not (0 <= g7 < len(HI) and g7 == t841):
+    if g7 != t841:
         return 999
     t845 = (t842 + t831) if (t842 < 0.0) else t842
+    if not 0.0 <= t845 < len(HI):
+        return 999
     g8 = int(t845)
-    if not (0 <= g8 < len(HI) and g8 == t845):
+    if g8 != t845:
         return 999
     t854 = P[69]
     t855 = (t754 - (P[68])) * t854
@@ -1095,27 +1165,37 @@ def initial_flare(P, S, NZ, HI, TG, O, y0, y1, y2, y3, y4, y5, thr, de):
     t12 = t8 / (P[25])
     S[9] = t12
     S[10] = 0.0
+    if not 0.0 <= 0.0 < len(TG):
+        return 999
     g1 = int(0.0)
-    if not (0 <= g1 < len(TG) and g1 == 0.0):
+    if g1 != 0.0:
         return 999
     t13 = TG[g1]
     S[11] = t13
     S[32] = 0.0
     S[33] = 0.0
     S[34] = 0.0
+    if not 0.0 <= 0.0 < len(NZ):
+        return 999
     g2 = int(0.0)
-    if not (0 <= g2 < len(NZ) and g2 == 0.0):
+    if g2 != 0.0:
         return 999
     t14 = NZ[g2]
+    if not 0.0 <= 1.0 < len(NZ):
+        return 999
     g3 = int(1.0)
-    if not (0 <= g3 < len(NZ) and g3 == 1.0):
+    if g3 != 1.0:
         return 999
     t15 = NZ[g3]
+    if not 0.0 <= 2.0 < len(NZ):
+        return 999
     g4 = int(2.0)
-    if not (0 <= g4 < len(NZ) and g4 == 2.0):
+    if g4 != 2.0:
+        return 999
+    if not 0.0 <= 3.0 < len(NZ):
         return 999
     g5 = int(3.0)
-    if not (0 <= g5 < len(NZ) and g5 == 3.0):
+    if g5 != 3.0:
         return 999
     t32 = (((P[60]) * t14) + ((P[61]) * t15)) + ((P[62]) * (NZ[g4]))
     t34 = (P[63]) * (NZ[g5])
@@ -1133,12 +1213,16 @@ def initial_flare(P, S, NZ, HI, TG, O, y0, y1, y2, y3, y4, y5, thr, de):
     t41 = 0.0 - (P[36])
     t44 = (t41 + t37) if (t41 < 0.0) else t41
     t45 = t44 - 1.0
+    if not 0.0 <= t44 < len(HI):
+        return 999
     g6 = int(t44)
-    if not (0 <= g6 < len(HI) and g6 == t44):
+    if g6 != t44:
         return 999
     t48 = (t45 + t37) if (t45 < 0.0) else t45
+    if not 0.0 <= t48 < len(HI):
+        return 999
     g7 = int(t48)
-    if not (0 <= g7 < len(HI) and g7 == t48):
+    if g7 != t48:
         return 999
     t57 = P[69]
     t58 = (t6 - (P[68])) * t57
@@ -1305,6 +1389,8 @@ def step_thrust_altitude(P, S, NZ, HI, TG, TAB, O, a0, a1):
     if t45 > t44:
         t45 = int(t44)
     t46 = t43 - t45
+    if not 0 <= t45 < len(TAB):
+        return 999
     t47 = TAB[t45]
     t57 = ((((((t47[0]) * t46) + (t47[1])) * t46) + (t47[2])) * t46) + (t47[3])
     t128 = _sin(t12)
@@ -1349,6 +1435,8 @@ def step_thrust_altitude(P, S, NZ, HI, TG, TAB, O, a0, a1):
     if t223 > t222:
         t223 = int(t222)
     t224 = t221 - t223
+    if not 0 <= t223 < len(TAB):
+        return 999
     t225 = TAB[t223]
     t235 = ((((((t225[0]) * t224) + (t225[1])) * t224) + (t225[2])) * t224) + (t225[3])
     t306 = _sin(t210)
@@ -1381,6 +1469,8 @@ def step_thrust_altitude(P, S, NZ, HI, TG, TAB, O, a0, a1):
     if t389 > t388:
         t389 = int(t388)
     t390 = t387 - t389
+    if not 0 <= t389 < len(TAB):
+        return 999
     t391 = TAB[t389]
     t401 = ((((((t391[0]) * t390) + (t391[1])) * t390) + (t391[2])) * t390) + (t391[3])
     t472 = _sin(t376)
@@ -1413,6 +1503,8 @@ def step_thrust_altitude(P, S, NZ, HI, TG, TAB, O, a0, a1):
     if t555 > t554:
         t555 = int(t554)
     t556 = t553 - t555
+    if not 0 <= t555 < len(TAB):
+        return 999
     t557 = TAB[t555]
     t567 = ((((((t557[0]) * t556) + (t557[1])) * t556) + (t557[2])) * t556) + (t557[3])
     t638 = _sin(t542)
@@ -1445,30 +1537,40 @@ def step_thrust_altitude(P, S, NZ, HI, TG, TAB, O, a0, a1):
     t762 = P[34]
     t761 = t759 // t760
     t763 = t762 if t762 < t761 else t761
+    if not 0.0 <= t763 < len(TG):
+        return 999
     g1 = int(t763)
-    if not (0 <= g1 < len(TG) and g1 == t763):
+    if g1 != t763:
         return 999
     t764 = TG[g1]
     t765 = S[16]
     t766 = t765 * 4.0
     t767 = S[12]
     t768 = S[13]
+    if not 0.0 <= t766 < len(NZ):
+        return 999
     g2 = int(t766)
-    if not (0 <= g2 < len(NZ) and g2 == t766):
+    if g2 != t766:
         return 999
     t771 = NZ[g2]
     t772 = t766 + 1.0
+    if not 0.0 <= t772 < len(NZ):
+        return 999
     g3 = int(t772)
-    if not (0 <= g3 < len(NZ) and g3 == t772):
+    if g3 != t772:
         return 999
     t773 = NZ[g3]
     t774 = t766 + 2.0
+    if not 0.0 <= t774 < len(NZ):
+        return 999
     g4 = int(t774)
-    if not (0 <= g4 < len(NZ) and g4 == t774):
+    if g4 != t774:
         return 999
     t776 = t766 + 3.0
+    if not 0.0 <= t776 < len(NZ):
+        return 999
     g5 = int(t776)
-    if not (0 <= g5 < len(NZ) and g5 == t776):
+    if g5 != t776:
         return 999
     t813 = ((((((P[45]) * t767) + ((P[46]) * t768)) + ((P[47]) * (S[14]))) + ((P[52]) * t771)) + ((P[53]) * t773)) + ((P[54]) * (NZ[g4]))
     t818 = ((P[48]) * (S[15])) + ((P[55]) * (NZ[g5]))
@@ -1478,19 +1580,25 @@ def step_thrust_altitude(P, S, NZ, HI, TG, TAB, O, a0, a1):
     t785 = (((P[41]) * t767) + ((P[42]) * t768)) + ((P[49]) * t771)
     t796 = ((((P[43]) * t767) + ((P[44]) * t768)) + ((P[50]) * t771)) + ((P[51]) * t773)
     t820 = (P[56]) * t818
+    if not 0.0 <= t826 < len(HI):
+        return 999
     g6 = int(t826)
-    if not (0 <= g6 < len(HI) and g6 == t826):
+    if g6 != t826:
         return 999
     HI[g6] = t813
     t830 = t826 - (P[36])
     t833 = (t830 + t823) if (t830 < 0.0) else t830
     t834 = t833 - 1.0
+    if not 0.0 <= t833 < len(HI):
+        return 999
     g7 = int(t833)
-    if not (0 <= g7 < len(HI) and g7 == t833):
+    if g7 != t833:
         return 999
     t837 = (t834 + t823) if (t834 < 0.0) else t834
+    if not 0.0 <= t837 < len(HI):
+        return 999
     g8 = int(t837)
-    if not (0 <= g8 < len(HI) and g8 == t837):
+    if g8 != t837:
         return 999
     t846 = P[69]
     t847 = (t746 - (P[68])) * t846
@@ -1615,25 +1723,35 @@ def initial_thrust_altitude(P, S, NZ, HI, TG, O, y0, y1, y2, y3, y4, y5, thr, de
     t12 = t8 / (P[25])
     S[9] = t12
     S[10] = 0.0
+    if not 0.0 <= 0.0 < len(TG):
+        return 999
     g1 = int(0.0)
-    if not (0 <= g1 < len(TG) and g1 == 0.0):
+    if g1 != 0.0:
         return 999
     t13 = TG[g1]
     S[11] = t13
     S[32] = 0.0
+    if not 0.0 <= 0.0 < len(NZ):
+        return 999
     g2 = int(0.0)
-    if not (0 <= g2 < len(NZ) and g2 == 0.0):
+    if g2 != 0.0:
         return 999
     t14 = NZ[g2]
+    if not 0.0 <= 1.0 < len(NZ):
+        return 999
     g3 = int(1.0)
-    if not (0 <= g3 < len(NZ) and g3 == 1.0):
+    if g3 != 1.0:
         return 999
     t15 = NZ[g3]
+    if not 0.0 <= 2.0 < len(NZ):
+        return 999
     g4 = int(2.0)
-    if not (0 <= g4 < len(NZ) and g4 == 2.0):
+    if g4 != 2.0:
+        return 999
+    if not 0.0 <= 3.0 < len(NZ):
         return 999
     g5 = int(3.0)
-    if not (0 <= g5 < len(NZ) and g5 == 3.0):
+    if g5 != 3.0:
         return 999
     t32 = (((P[60]) * t14) + ((P[61]) * t15)) + ((P[62]) * (NZ[g4]))
     t34 = (P[63]) * (NZ[g5])
@@ -1651,12 +1769,16 @@ def initial_thrust_altitude(P, S, NZ, HI, TG, O, y0, y1, y2, y3, y4, y5, thr, de
     t41 = 0.0 - (P[36])
     t44 = (t41 + t37) if (t41 < 0.0) else t41
     t45 = t44 - 1.0
+    if not 0.0 <= t44 < len(HI):
+        return 999
     g6 = int(t44)
-    if not (0 <= g6 < len(HI) and g6 == t44):
+    if g6 != t44:
         return 999
     t48 = (t45 + t37) if (t45 < 0.0) else t45
+    if not 0.0 <= t48 < len(HI):
+        return 999
     g7 = int(t48)
-    if not (0 <= g7 < len(HI) and g7 == t48):
+    if g7 != t48:
         return 999
     t57 = P[69]
     t58 = (t6 - (P[68])) * t57

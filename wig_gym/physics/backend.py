@@ -32,14 +32,18 @@ def _where_float(cond: Any, a: Any, b: Any) -> Any:
     return a if cond else b
 
 
+_INT_LIMIT = 4503599627370496.0  # 2**52: below it a float's int() is exact
+
+
 def _index_float(u: float, last: int) -> int:
-    # Truncation toward zero (u >= 0 here), then clamped to the last interval.
-    i = int(u)
+    # Truncation toward zero, clamped to the last interval; anything outside [0, 2^52)
+    # (NaN) takes interval 0, so that the NaN reaches the result, as in the kernel.
+    i = int(u) if 0.0 <= u < _INT_LIMIT else 0
     return int(last) if i > last else i
 
 
 def _index_array(u: np.ndarray, last: int) -> np.ndarray:
-    i = u.astype(np.intp)
+    i = np.where((u >= 0.0) & (u < _INT_LIMIT), u, 0.0).astype(np.intp)
     np.minimum(i, np.asarray(last).astype(np.intp), out=i)
     return i
 

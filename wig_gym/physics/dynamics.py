@@ -248,10 +248,9 @@ class Model:
         """Advance ``(N, 6)`` states by ``substeps`` RK4 steps of ``dt`` (in tau)."""
         y = _rows("state", state, N_STATE)
         n = y.shape[1]
-        uc = _rows("control", np.broadcast_to(np.asarray(control, dtype=float),
-                                              (n, N_CONTROL)), N_CONTROL)
+        uc = _rows("control", _broadcast("control", control, (n, N_CONTROL)), N_CONTROL)
         g = (np.zeros((N_GUST, n)) if gust is None else
-             _rows("gust", np.broadcast_to(np.asarray(gust, dtype=float), (n, N_GUST)), N_GUST))
+             _rows("gust", _broadcast("gust", gust, (n, N_GUST)), N_GUST))
         return self.step_rows(y, uc[0], uc[1], g[0], g[1], g[2], dt, substeps).T.copy()
 
     def step_rows(self, y: np.ndarray, thr: np.ndarray, de: np.ndarray, agw: np.ndarray,
@@ -271,7 +270,7 @@ class Model:
             code, env = _kernel.rk4_rows(self._kvec, self.tables.flat, out, *cols, dt,
                                          substeps)
             if code:
-                raise ValueError(f"state of row {env}: {_kernel_py.RK4_CHECKS[code - 1]}")
+                raise ValueError(f"state of row {env}: {_rk4_message(code)}")
             return out
         return self._step_rows_numpy(out, cols, dt, substeps)
 
@@ -348,7 +347,7 @@ class Model:
         code, _ = _kernel.rk4_rows(self._kvec, self.tables.flat, v[:6], v[6:7], v[7:8],
                                    v[8:9], v[9:10], v[10:11], dt, substeps)
         if code:
-            raise ValueError(f"state of row 0: {_kernel_py.RK4_CHECKS[code - 1]}")
+            raise ValueError(f"state of row 0: {_rk4_message(code)}")
         return tuple(v[:6].tolist())
 
     #: :meth:`step_scalar` (kept for callers of the earlier attribute).
@@ -367,7 +366,7 @@ class Model:
             code = _kernel_py.run(_kernel_py.rk4, self._klist, self.tables.rows, y, thr, de,
                                   agw, agt, ug, dt)
             if code:
-                raise ValueError(f"state of row 0: {_kernel_py.RK4_CHECKS[code - 1]}")
+                raise ValueError(f"state of row 0: {_rk4_message(code)}")
         return tuple(y)
 
     def step_scalar_reference(self, state, control, dt: float, gust=(0.0, 0.0, 0.0),
@@ -408,18 +407,43 @@ class Checks:
             raise ValueError(f"{what} {bad[0]}: {bad[1]}")
 
 
+def _rk4_message(code: int) -> str:
+    """The message of a failed RK4 check; a Python float error (code -1) is the kernel's
+    non-finite result, i.e. the last check."""
+    if code == _kernel_py.OOB:
+        return "the spline table is shorter than the constants say (corrupt table)"
+    checks = _kernel_py.RK4_CHECKS
+    return checks[code - 1] if 0 < code <= len(checks) else checks[-1]
+
+
 def _one(value: Any, name: str, width: int) -> np.ndarray:
     """``width`` real numbers as float64 (``ValueError`` naming ``name`` otherwise)."""
     try:
         a = np.asarray(value)
         ok = a.dtype.kind in "biuf"
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, RuntimeError):
         ok = False
     if not ok:
         raise ValueError(f"{name} must be real numbers, got {value!r}")
     if a.shape != (width,):
         raise ValueError(f"{name} must have shape ({width},), got {a.shape}")
     return a.astype(np.float64)
+
+
+def _broadcast(name: str, value: Any, shape: tuple[int, int]) -> np.ndarray:
+    """``value`` (real numbers) broadcast to ``shape``, or ``ValueError`` naming it."""
+    try:
+        a = np.asarray(value)
+        ok = a.dtype.kind in "biuf"
+    except (TypeError, ValueError, RuntimeError):
+        ok = False
+    if not ok:
+        raise ValueError(f"{name} must be real numbers, got {value!r}")
+    try:
+        return np.broadcast_to(a, shape)
+    except ValueError:
+        raise ValueError(f"{name} must have shape {shape} (or broadcast to it), got "
+                         f"{a.shape}") from None
 
 
 def _rows(name: str, value: Any, width: int) -> np.ndarray:

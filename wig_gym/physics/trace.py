@@ -282,9 +282,12 @@ def emit_c(ops: Sequence[Op], arrays: dict[str, str], fail: str,
         return f"{arrays[arr]}[{k} * LD + i]"
 
     def bounded(arr: str, idx: Any, j: int) -> str:
-        lines.append(f"long g{j} = (long){v(idx)};")
-        lines.append(f"if (!(g{j} >= 0 && g{j} < ROWS_{arrays[arr]} && {v(idx)} == (double)g{j}))"
-                     f" {{ code = OOB; {fail} }}")
+        # The range is checked on the double before the cast (a cast of NaN or of a value
+        # beyond long is undefined behaviour), then that it is a whole number.
+        x, rows = v(idx), f"ROWS_{arrays[arr]}"
+        lines.append(f"if (!({x} >= 0.0 && {x} < (double){rows})) {{ code = OOB; {fail} }}")
+        lines.append(f"long g{j} = (long){x};")
+        lines.append(f"if ({x} != (double)g{j}) {{ code = OOB; {fail} }}")
         return f"g{j}"
 
     ng = 0
@@ -316,7 +319,9 @@ def emit_c(ops: Sequence[Op], arrays: dict[str, str], fail: str,
             continue
         out = o.out
         assert out is not None
-        if o.op == "rows":
+        if o.op == "rows":  # a table row: bounded by the rows of the table buffer
+            lines.append(f"if (!(l{a[1].id} >= 0 && l{a[1].id} < ROWS_{arrays[a[0]]})) "
+                         f"{{ code = OOB; {fail} }}")
             lines.append(f"const double *r{out.id} = {arrays[a[0]]} + "
                          f"l{a[1].id} * ROW;")
             continue
@@ -399,8 +404,11 @@ def emit_py(ops: Sequence[Op], arrays: dict[str, str], oob: int) -> list[str]:
         return mem, depth
 
     def bounded(arr: str, idx: Any, j: int) -> str:
-        lines.append(f"g{j} = int({v(idx, True)})")
-        lines.append(f"if not (0 <= g{j} < len({arrays[arr]}) and g{j} == {v(idx, True)}):")
+        x = v(idx, True)
+        lines.append(f"if not 0.0 <= {x} < len({arrays[arr]}):")
+        lines.append(f"    return {oob}")
+        lines.append(f"g{j} = int({x})")
+        lines.append(f"if g{j} != {x}:")
         lines.append(f"    return {oob}")
         return f"g{j}"
 
@@ -436,7 +444,10 @@ def emit_py(ops: Sequence[Op], arrays: dict[str, str], oob: int) -> list[str]:
         assert out is not None
         mem, depth = info(*a)
         if o.op == "rows":
-            e = f"{arrays[a[0]]}[{v(a[1], True)}]"
+            i = v(a[1], True)
+            lines.append(f"if not 0 <= {i} < len({arrays[a[0]]}):")
+            lines.append(f"    return {oob}")
+            e = f"{arrays[a[0]]}[{i}]"
         elif o.op == "row":
             e = f"t{a[0].id}[{a[1]}]"
             mem = True
