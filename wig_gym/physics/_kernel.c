@@ -5148,81 +5148,106 @@ done:
 }
 
 
+/* The arrays every per-env kernel takes, checked before any access: OBS (N, NOBS) float32
+   fixes N; S (NS, LD) float64 with LD >= N; P (NP, LD) per env or (NP, 1) shared; the
+   buffers NZ, HI, TG (N, rows) float64, HI writable; ids None (every env) or int64 in
+   [0, N). */
+typedef struct {
+  Py_buffer obs, s, p, buf[3], ids;
+  int have_obs, have_s, have_p, have_buf[3], have_ids;
+  Py_ssize_t n, m;
+  long ld, pn, rows[3];
+  long *id;
+} EnvArgs;
+
+static void env_args_release(EnvArgs *e) {
+  if (e->have_obs) PyBuffer_Release(&e->obs);
+  if (e->have_s) PyBuffer_Release(&e->s);
+  if (e->have_p) PyBuffer_Release(&e->p);
+  for (int k = 0; k < 3; k++) if (e->have_buf[k]) PyBuffer_Release(&e->buf[k]);
+  if (e->have_ids) PyBuffer_Release(&e->ids);
+}
+
+static int env_args(EnvArgs *e, PyObject *P, PyObject *S, PyObject *const *bufs,
+                    PyObject *OBS, PyObject *ids, Py_ssize_t ns, Py_ssize_t np) {
+  static const char *names[3] = {"NZ", "HI", "TG"};
+  memset(e, 0, sizeof(*e));
+  if (get_buffer(OBS, &e->obs, -1, 1, "f", 4, "OBS") < 0) return -1;
+  e->have_obs = 1;
+  e->n = e->obs.len / (NOBS * 4);
+  if (e->n < 1 || e->obs.len != e->n * NOBS * 4) {
+    PyErr_SetString(PyExc_ValueError, "OBS must be (N, NOBS) float32 with N >= 1");
+    return -1;
+  }
+  if (get_buffer(S, &e->s, -1, 1, "d", 8, "S") < 0) return -1;
+  e->have_s = 1;
+  if ((e->ld = leading(&e->s, ns, e->n, "S")) < 0) return -1;
+  if (get_buffer(P, &e->p, -1, 0, "d", 8, "P") < 0) return -1;
+  e->have_p = 1;
+  if ((e->pn = params_stride(&e->p, np, e->n)) < 0) return -1;
+  for (int k = 0; k < 3; k++) {
+    if (get_buffer(bufs[k], &e->buf[k], -1, k == 1, "d", 8, names[k]) < 0) return -1;
+    e->have_buf[k] = 1;
+    if (e->buf[k].len == 0 || e->buf[k].len % (e->n * 8)) {
+      PyErr_Format(PyExc_ValueError, "%s must be (N, rows) float64", names[k]);
+      return -1;
+    }
+    e->rows[k] = (long)(e->buf[k].len / 8 / e->n);
+  }
+  e->m = e->n;
+  if (ids != Py_None) {
+    if (PyObject_GetBuffer(ids, &e->ids, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return -1;
+    e->have_ids = 1;
+    if (e->ids.itemsize != sizeof(long) || e->ids.format == NULL
+        || (strcmp(e->ids.format, "l") != 0 && strcmp(e->ids.format, "q") != 0)) {
+      PyErr_SetString(PyExc_ValueError, "ids must be a C-contiguous int64 array");
+      return -1;
+    }
+    e->id = (long *)e->ids.buf;
+    e->m = e->ids.len / (Py_ssize_t)sizeof(long);
+    for (Py_ssize_t j = 0; j < e->m; j++) {
+      if (e->id[j] < 0 || e->id[j] >= e->n) {
+        PyErr_Format(PyExc_ValueError, "ids[%zd] = %ld outside [0, %zd)", j, e->id[j], e->n);
+        return -1;
+      }
+    }
+  }
+  return 0;
+}
+
+
 static PyObject *py_step_height(PyObject *self, PyObject *args) {
   PyObject *o[9];
   if (!PyArg_ParseTuple(args, "OOOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
                         &o[7], &o[8])) return NULL;
-  static const char *names[8] = {"P", "S", "NZ", "HI", "TG", "TAB", "A", "OBS"};
-  Py_buffer b[8], ib;
-  int have[8] = {0}, have_ids = 0;
-  long *ids = NULL;
+  EnvArgs e;
+  Py_buffer tab, act;
+  int have_tab = 0, have_act = 0;
   PyObject *res = NULL;
-  Py_ssize_t n = 0, m = 0;
-  /* OBS fixes N: (N, NOBS) float32; S is (NS, LD) float64 with LD >= N. */
-  if (get_buffer(o[7], &b[7], -1, 1, "f", 4, "OBS") < 0) goto done;
-  have[7] = 1;
-  n = b[7].len / (NOBS * 4);
-  if (n < 1 || b[7].len != n * NOBS * 4) {
-    PyErr_SetString(PyExc_ValueError, "OBS must be (N, NOBS) float32 with N >= 1");
-    goto done;
-  }
-  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
-  have[1] = 1;
-  long ld = leading(&b[1], HEIGHT_NS, n, "S");
-  if (ld < 0) goto done;
-  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
-  have[0] = 1;
-  long pn = params_stride(&b[0], HEIGHT_NP, n);
-  if (pn < 0) goto done;
-  for (int k = 2; k < 5; k++) {
-    if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
-    have[k] = 1;
-    if (b[k].len == 0 || b[k].len % (n * 8)) {
-      PyErr_Format(PyExc_ValueError, "%s must be (rows, N) float64", names[k]);
-      goto done;
-    }
-  }
-  if (get_buffer(o[5], &b[5], -1, 0, "d", 8, "TAB") < 0) goto done;
-  have[5] = 1;
-  if (b[5].len == 0 || b[5].len % (ROW * 8)) {
+  if (env_args(&e, o[0], o[1], o + 2, o[7], o[8], HEIGHT_NS, HEIGHT_NP) < 0) goto done;
+  if (get_buffer(o[5], &tab, -1, 0, "d", 8, "TAB") < 0) goto done;
+  have_tab = 1;
+  if (tab.len == 0 || tab.len % (ROW * 8)) {
     PyErr_SetString(PyExc_ValueError, "TAB must hold whole rows");
     goto done;
   }
-  if (get_buffer(o[6], &b[6], HEIGHT_ADIM * n, 0, "d", 8, "A") < 0) goto done;
-  have[6] = 1;
-  m = n;
-  if (o[8] != Py_None) {
-    if (PyObject_GetBuffer(o[8], &ib, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
-    have_ids = 1;
-    if (ib.itemsize != sizeof(long) || ib.format == NULL
-        || (strcmp(ib.format, "l") != 0 && strcmp(ib.format, "q") != 0)) {
-      PyErr_SetString(PyExc_ValueError, "ids must be a C-contiguous int64 array");
-      goto done;
-    }
-    ids = (long *)ib.buf;
-    m = ib.len / (Py_ssize_t)sizeof(long);
-    for (Py_ssize_t j = 0; j < m; j++) {
-      if (ids[j] < 0 || ids[j] >= n) {
-        PyErr_Format(PyExc_ValueError, "ids[%zd] = %ld outside [0, %zd)", j, ids[j], n);
-        goto done;
-      }
-    }
-  }
+  if (get_buffer(o[6], &act, HEIGHT_ADIM * e.n, 0, "d", 8, "A") < 0) goto done;
+  have_act = 1;
   {
     long env = -1;
     int code;
     Py_BEGIN_ALLOW_THREADS
-    code = step_height_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                            (long)(b[5].len / (ROW * 8)), b[6].buf, b[7].buf, (long)n, ld, pn,
-                            (long)(b[2].len / 8 / n),
-                            (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids, (long)m,
-                            &env);
+    code = step_height_kernel(e.p.buf, e.s.buf, e.buf[0].buf, e.buf[1].buf, e.buf[2].buf,
+                            tab.buf, (long)(tab.len / (ROW * 8)), act.buf, e.obs.buf,
+                            (long)e.n, e.ld, e.pn, e.rows[0], e.rows[1], e.rows[2], e.id,
+                            (long)e.m, &env);
     Py_END_ALLOW_THREADS
     res = Py_BuildValue("(il)", code, env);
   }
 done:
-  if (have_ids) PyBuffer_Release(&ib);
-  for (int k = 0; k < 8; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  if (have_tab) PyBuffer_Release(&tab);
+  if (have_act) PyBuffer_Release(&act);
+  env_args_release(&e);
   return res;
 }
 
@@ -5232,70 +5257,26 @@ static PyObject *py_initial_height(PyObject *self, PyObject *args) {
   PyObject *o[8];
   if (!PyArg_ParseTuple(args, "OOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
                         &o[7])) return NULL;
-  static const char *names[7] = {"P", "S", "NZ", "HI", "TG", "IN", "OBS"};
-  Py_buffer b[7], ib;
-  int have[7] = {0}, have_ids = 0;
-  long *ids = NULL;
+  EnvArgs e;
+  Py_buffer in;
+  int have_in = 0;
   PyObject *res = NULL;
-  Py_ssize_t n = 0, m = 0;
-  /* OBS fixes N: (N, NOBS) float32; S is (NS, LD) float64 with LD >= N. */
-  if (get_buffer(o[6], &b[6], -1, 1, "f", 4, "OBS") < 0) goto done;
-  have[6] = 1;
-  n = b[6].len / (NOBS * 4);
-  if (n < 1 || b[6].len != n * NOBS * 4) {
-    PyErr_SetString(PyExc_ValueError, "OBS must be (N, NOBS) float32 with N >= 1");
-    goto done;
-  }
-  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
-  have[1] = 1;
-  long ld = leading(&b[1], HEIGHT_NS, n, "S");
-  if (ld < 0) goto done;
-  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
-  have[0] = 1;
-  long pn = params_stride(&b[0], HEIGHT_NP, n);
-  if (pn < 0) goto done;
-  for (int k = 2; k < 5; k++) {
-    if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
-    have[k] = 1;
-    if (b[k].len == 0 || b[k].len % (n * 8)) {
-      PyErr_Format(PyExc_ValueError, "%s must be (rows, N) float64", names[k]);
-      goto done;
-    }
-  }
-  m = n;
-  if (o[7] != Py_None) {
-    if (PyObject_GetBuffer(o[7], &ib, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
-    have_ids = 1;
-    if (ib.itemsize != sizeof(long) || ib.format == NULL
-        || (strcmp(ib.format, "l") != 0 && strcmp(ib.format, "q") != 0)) {
-      PyErr_SetString(PyExc_ValueError, "ids must be a C-contiguous int64 array");
-      goto done;
-    }
-    ids = (long *)ib.buf;
-    m = ib.len / (Py_ssize_t)sizeof(long);
-    for (Py_ssize_t j = 0; j < m; j++) {
-      if (ids[j] < 0 || ids[j] >= n) {
-        PyErr_Format(PyExc_ValueError, "ids[%zd] = %ld outside [0, %zd)", j, ids[j], n);
-        goto done;
-      }
-    }
-  }
-  if (get_buffer(o[5], &b[5], INIT_NIN * m, 0, "d", 8, "IN") < 0) goto done;
-  have[5] = 1;
+  if (env_args(&e, o[0], o[1], o + 2, o[6], o[7], HEIGHT_NS, HEIGHT_NP) < 0) goto done;
+  if (get_buffer(o[5], &in, INIT_NIN * e.m, 0, "d", 8, "IN") < 0) goto done;
+  have_in = 1;
   {
     long env = -1;
     int code;
     Py_BEGIN_ALLOW_THREADS
-    code = initial_height_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                               b[6].buf, (long)n, ld, pn, (long)(b[2].len / 8 / n),
-                               (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids,
-                               (long)m, &env);
+    code = initial_height_kernel(e.p.buf, e.s.buf, e.buf[0].buf, e.buf[1].buf, e.buf[2].buf,
+                               in.buf, e.obs.buf, (long)e.n, e.ld, e.pn, e.rows[0],
+                               e.rows[1], e.rows[2], e.id, (long)e.m, &env);
     Py_END_ALLOW_THREADS
     res = Py_BuildValue("(il)", code, env);
   }
 done:
-  if (have_ids) PyBuffer_Release(&ib);
-  for (int k = 0; k < 7; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  if (have_in) PyBuffer_Release(&in);
+  env_args_release(&e);
   return res;
 }
 
@@ -5369,77 +5350,34 @@ static PyObject *py_step_flare(PyObject *self, PyObject *args) {
   PyObject *o[9];
   if (!PyArg_ParseTuple(args, "OOOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
                         &o[7], &o[8])) return NULL;
-  static const char *names[8] = {"P", "S", "NZ", "HI", "TG", "TAB", "A", "OBS"};
-  Py_buffer b[8], ib;
-  int have[8] = {0}, have_ids = 0;
-  long *ids = NULL;
+  EnvArgs e;
+  Py_buffer tab, act;
+  int have_tab = 0, have_act = 0;
   PyObject *res = NULL;
-  Py_ssize_t n = 0, m = 0;
-  /* OBS fixes N: (N, NOBS) float32; S is (NS, LD) float64 with LD >= N. */
-  if (get_buffer(o[7], &b[7], -1, 1, "f", 4, "OBS") < 0) goto done;
-  have[7] = 1;
-  n = b[7].len / (NOBS * 4);
-  if (n < 1 || b[7].len != n * NOBS * 4) {
-    PyErr_SetString(PyExc_ValueError, "OBS must be (N, NOBS) float32 with N >= 1");
-    goto done;
-  }
-  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
-  have[1] = 1;
-  long ld = leading(&b[1], FLARE_NS, n, "S");
-  if (ld < 0) goto done;
-  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
-  have[0] = 1;
-  long pn = params_stride(&b[0], FLARE_NP, n);
-  if (pn < 0) goto done;
-  for (int k = 2; k < 5; k++) {
-    if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
-    have[k] = 1;
-    if (b[k].len == 0 || b[k].len % (n * 8)) {
-      PyErr_Format(PyExc_ValueError, "%s must be (rows, N) float64", names[k]);
-      goto done;
-    }
-  }
-  if (get_buffer(o[5], &b[5], -1, 0, "d", 8, "TAB") < 0) goto done;
-  have[5] = 1;
-  if (b[5].len == 0 || b[5].len % (ROW * 8)) {
+  if (env_args(&e, o[0], o[1], o + 2, o[7], o[8], FLARE_NS, FLARE_NP) < 0) goto done;
+  if (get_buffer(o[5], &tab, -1, 0, "d", 8, "TAB") < 0) goto done;
+  have_tab = 1;
+  if (tab.len == 0 || tab.len % (ROW * 8)) {
     PyErr_SetString(PyExc_ValueError, "TAB must hold whole rows");
     goto done;
   }
-  if (get_buffer(o[6], &b[6], FLARE_ADIM * n, 0, "d", 8, "A") < 0) goto done;
-  have[6] = 1;
-  m = n;
-  if (o[8] != Py_None) {
-    if (PyObject_GetBuffer(o[8], &ib, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
-    have_ids = 1;
-    if (ib.itemsize != sizeof(long) || ib.format == NULL
-        || (strcmp(ib.format, "l") != 0 && strcmp(ib.format, "q") != 0)) {
-      PyErr_SetString(PyExc_ValueError, "ids must be a C-contiguous int64 array");
-      goto done;
-    }
-    ids = (long *)ib.buf;
-    m = ib.len / (Py_ssize_t)sizeof(long);
-    for (Py_ssize_t j = 0; j < m; j++) {
-      if (ids[j] < 0 || ids[j] >= n) {
-        PyErr_Format(PyExc_ValueError, "ids[%zd] = %ld outside [0, %zd)", j, ids[j], n);
-        goto done;
-      }
-    }
-  }
+  if (get_buffer(o[6], &act, FLARE_ADIM * e.n, 0, "d", 8, "A") < 0) goto done;
+  have_act = 1;
   {
     long env = -1;
     int code;
     Py_BEGIN_ALLOW_THREADS
-    code = step_flare_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                            (long)(b[5].len / (ROW * 8)), b[6].buf, b[7].buf, (long)n, ld, pn,
-                            (long)(b[2].len / 8 / n),
-                            (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids, (long)m,
-                            &env);
+    code = step_flare_kernel(e.p.buf, e.s.buf, e.buf[0].buf, e.buf[1].buf, e.buf[2].buf,
+                            tab.buf, (long)(tab.len / (ROW * 8)), act.buf, e.obs.buf,
+                            (long)e.n, e.ld, e.pn, e.rows[0], e.rows[1], e.rows[2], e.id,
+                            (long)e.m, &env);
     Py_END_ALLOW_THREADS
     res = Py_BuildValue("(il)", code, env);
   }
 done:
-  if (have_ids) PyBuffer_Release(&ib);
-  for (int k = 0; k < 8; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  if (have_tab) PyBuffer_Release(&tab);
+  if (have_act) PyBuffer_Release(&act);
+  env_args_release(&e);
   return res;
 }
 
@@ -5449,70 +5387,26 @@ static PyObject *py_initial_flare(PyObject *self, PyObject *args) {
   PyObject *o[8];
   if (!PyArg_ParseTuple(args, "OOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
                         &o[7])) return NULL;
-  static const char *names[7] = {"P", "S", "NZ", "HI", "TG", "IN", "OBS"};
-  Py_buffer b[7], ib;
-  int have[7] = {0}, have_ids = 0;
-  long *ids = NULL;
+  EnvArgs e;
+  Py_buffer in;
+  int have_in = 0;
   PyObject *res = NULL;
-  Py_ssize_t n = 0, m = 0;
-  /* OBS fixes N: (N, NOBS) float32; S is (NS, LD) float64 with LD >= N. */
-  if (get_buffer(o[6], &b[6], -1, 1, "f", 4, "OBS") < 0) goto done;
-  have[6] = 1;
-  n = b[6].len / (NOBS * 4);
-  if (n < 1 || b[6].len != n * NOBS * 4) {
-    PyErr_SetString(PyExc_ValueError, "OBS must be (N, NOBS) float32 with N >= 1");
-    goto done;
-  }
-  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
-  have[1] = 1;
-  long ld = leading(&b[1], FLARE_NS, n, "S");
-  if (ld < 0) goto done;
-  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
-  have[0] = 1;
-  long pn = params_stride(&b[0], FLARE_NP, n);
-  if (pn < 0) goto done;
-  for (int k = 2; k < 5; k++) {
-    if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
-    have[k] = 1;
-    if (b[k].len == 0 || b[k].len % (n * 8)) {
-      PyErr_Format(PyExc_ValueError, "%s must be (rows, N) float64", names[k]);
-      goto done;
-    }
-  }
-  m = n;
-  if (o[7] != Py_None) {
-    if (PyObject_GetBuffer(o[7], &ib, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
-    have_ids = 1;
-    if (ib.itemsize != sizeof(long) || ib.format == NULL
-        || (strcmp(ib.format, "l") != 0 && strcmp(ib.format, "q") != 0)) {
-      PyErr_SetString(PyExc_ValueError, "ids must be a C-contiguous int64 array");
-      goto done;
-    }
-    ids = (long *)ib.buf;
-    m = ib.len / (Py_ssize_t)sizeof(long);
-    for (Py_ssize_t j = 0; j < m; j++) {
-      if (ids[j] < 0 || ids[j] >= n) {
-        PyErr_Format(PyExc_ValueError, "ids[%zd] = %ld outside [0, %zd)", j, ids[j], n);
-        goto done;
-      }
-    }
-  }
-  if (get_buffer(o[5], &b[5], INIT_NIN * m, 0, "d", 8, "IN") < 0) goto done;
-  have[5] = 1;
+  if (env_args(&e, o[0], o[1], o + 2, o[6], o[7], FLARE_NS, FLARE_NP) < 0) goto done;
+  if (get_buffer(o[5], &in, INIT_NIN * e.m, 0, "d", 8, "IN") < 0) goto done;
+  have_in = 1;
   {
     long env = -1;
     int code;
     Py_BEGIN_ALLOW_THREADS
-    code = initial_flare_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                               b[6].buf, (long)n, ld, pn, (long)(b[2].len / 8 / n),
-                               (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids,
-                               (long)m, &env);
+    code = initial_flare_kernel(e.p.buf, e.s.buf, e.buf[0].buf, e.buf[1].buf, e.buf[2].buf,
+                               in.buf, e.obs.buf, (long)e.n, e.ld, e.pn, e.rows[0],
+                               e.rows[1], e.rows[2], e.id, (long)e.m, &env);
     Py_END_ALLOW_THREADS
     res = Py_BuildValue("(il)", code, env);
   }
 done:
-  if (have_ids) PyBuffer_Release(&ib);
-  for (int k = 0; k < 7; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  if (have_in) PyBuffer_Release(&in);
+  env_args_release(&e);
   return res;
 }
 
@@ -5586,77 +5480,34 @@ static PyObject *py_step_thrust_altitude(PyObject *self, PyObject *args) {
   PyObject *o[9];
   if (!PyArg_ParseTuple(args, "OOOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
                         &o[7], &o[8])) return NULL;
-  static const char *names[8] = {"P", "S", "NZ", "HI", "TG", "TAB", "A", "OBS"};
-  Py_buffer b[8], ib;
-  int have[8] = {0}, have_ids = 0;
-  long *ids = NULL;
+  EnvArgs e;
+  Py_buffer tab, act;
+  int have_tab = 0, have_act = 0;
   PyObject *res = NULL;
-  Py_ssize_t n = 0, m = 0;
-  /* OBS fixes N: (N, NOBS) float32; S is (NS, LD) float64 with LD >= N. */
-  if (get_buffer(o[7], &b[7], -1, 1, "f", 4, "OBS") < 0) goto done;
-  have[7] = 1;
-  n = b[7].len / (NOBS * 4);
-  if (n < 1 || b[7].len != n * NOBS * 4) {
-    PyErr_SetString(PyExc_ValueError, "OBS must be (N, NOBS) float32 with N >= 1");
-    goto done;
-  }
-  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
-  have[1] = 1;
-  long ld = leading(&b[1], THRUST_ALTITUDE_NS, n, "S");
-  if (ld < 0) goto done;
-  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
-  have[0] = 1;
-  long pn = params_stride(&b[0], THRUST_ALTITUDE_NP, n);
-  if (pn < 0) goto done;
-  for (int k = 2; k < 5; k++) {
-    if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
-    have[k] = 1;
-    if (b[k].len == 0 || b[k].len % (n * 8)) {
-      PyErr_Format(PyExc_ValueError, "%s must be (rows, N) float64", names[k]);
-      goto done;
-    }
-  }
-  if (get_buffer(o[5], &b[5], -1, 0, "d", 8, "TAB") < 0) goto done;
-  have[5] = 1;
-  if (b[5].len == 0 || b[5].len % (ROW * 8)) {
+  if (env_args(&e, o[0], o[1], o + 2, o[7], o[8], THRUST_ALTITUDE_NS, THRUST_ALTITUDE_NP) < 0) goto done;
+  if (get_buffer(o[5], &tab, -1, 0, "d", 8, "TAB") < 0) goto done;
+  have_tab = 1;
+  if (tab.len == 0 || tab.len % (ROW * 8)) {
     PyErr_SetString(PyExc_ValueError, "TAB must hold whole rows");
     goto done;
   }
-  if (get_buffer(o[6], &b[6], THRUST_ALTITUDE_ADIM * n, 0, "d", 8, "A") < 0) goto done;
-  have[6] = 1;
-  m = n;
-  if (o[8] != Py_None) {
-    if (PyObject_GetBuffer(o[8], &ib, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
-    have_ids = 1;
-    if (ib.itemsize != sizeof(long) || ib.format == NULL
-        || (strcmp(ib.format, "l") != 0 && strcmp(ib.format, "q") != 0)) {
-      PyErr_SetString(PyExc_ValueError, "ids must be a C-contiguous int64 array");
-      goto done;
-    }
-    ids = (long *)ib.buf;
-    m = ib.len / (Py_ssize_t)sizeof(long);
-    for (Py_ssize_t j = 0; j < m; j++) {
-      if (ids[j] < 0 || ids[j] >= n) {
-        PyErr_Format(PyExc_ValueError, "ids[%zd] = %ld outside [0, %zd)", j, ids[j], n);
-        goto done;
-      }
-    }
-  }
+  if (get_buffer(o[6], &act, THRUST_ALTITUDE_ADIM * e.n, 0, "d", 8, "A") < 0) goto done;
+  have_act = 1;
   {
     long env = -1;
     int code;
     Py_BEGIN_ALLOW_THREADS
-    code = step_thrust_altitude_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                            (long)(b[5].len / (ROW * 8)), b[6].buf, b[7].buf, (long)n, ld, pn,
-                            (long)(b[2].len / 8 / n),
-                            (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids, (long)m,
-                            &env);
+    code = step_thrust_altitude_kernel(e.p.buf, e.s.buf, e.buf[0].buf, e.buf[1].buf, e.buf[2].buf,
+                            tab.buf, (long)(tab.len / (ROW * 8)), act.buf, e.obs.buf,
+                            (long)e.n, e.ld, e.pn, e.rows[0], e.rows[1], e.rows[2], e.id,
+                            (long)e.m, &env);
     Py_END_ALLOW_THREADS
     res = Py_BuildValue("(il)", code, env);
   }
 done:
-  if (have_ids) PyBuffer_Release(&ib);
-  for (int k = 0; k < 8; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  if (have_tab) PyBuffer_Release(&tab);
+  if (have_act) PyBuffer_Release(&act);
+  env_args_release(&e);
   return res;
 }
 
@@ -5666,70 +5517,26 @@ static PyObject *py_initial_thrust_altitude(PyObject *self, PyObject *args) {
   PyObject *o[8];
   if (!PyArg_ParseTuple(args, "OOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
                         &o[7])) return NULL;
-  static const char *names[7] = {"P", "S", "NZ", "HI", "TG", "IN", "OBS"};
-  Py_buffer b[7], ib;
-  int have[7] = {0}, have_ids = 0;
-  long *ids = NULL;
+  EnvArgs e;
+  Py_buffer in;
+  int have_in = 0;
   PyObject *res = NULL;
-  Py_ssize_t n = 0, m = 0;
-  /* OBS fixes N: (N, NOBS) float32; S is (NS, LD) float64 with LD >= N. */
-  if (get_buffer(o[6], &b[6], -1, 1, "f", 4, "OBS") < 0) goto done;
-  have[6] = 1;
-  n = b[6].len / (NOBS * 4);
-  if (n < 1 || b[6].len != n * NOBS * 4) {
-    PyErr_SetString(PyExc_ValueError, "OBS must be (N, NOBS) float32 with N >= 1");
-    goto done;
-  }
-  if (get_buffer(o[1], &b[1], -1, 1, "d", 8, "S") < 0) goto done;
-  have[1] = 1;
-  long ld = leading(&b[1], THRUST_ALTITUDE_NS, n, "S");
-  if (ld < 0) goto done;
-  if (get_buffer(o[0], &b[0], -1, 0, "d", 8, "P") < 0) goto done;
-  have[0] = 1;
-  long pn = params_stride(&b[0], THRUST_ALTITUDE_NP, n);
-  if (pn < 0) goto done;
-  for (int k = 2; k < 5; k++) {
-    if (get_buffer(o[k], &b[k], -1, k == 3, "d", 8, names[k]) < 0) goto done;
-    have[k] = 1;
-    if (b[k].len == 0 || b[k].len % (n * 8)) {
-      PyErr_Format(PyExc_ValueError, "%s must be (rows, N) float64", names[k]);
-      goto done;
-    }
-  }
-  m = n;
-  if (o[7] != Py_None) {
-    if (PyObject_GetBuffer(o[7], &ib, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
-    have_ids = 1;
-    if (ib.itemsize != sizeof(long) || ib.format == NULL
-        || (strcmp(ib.format, "l") != 0 && strcmp(ib.format, "q") != 0)) {
-      PyErr_SetString(PyExc_ValueError, "ids must be a C-contiguous int64 array");
-      goto done;
-    }
-    ids = (long *)ib.buf;
-    m = ib.len / (Py_ssize_t)sizeof(long);
-    for (Py_ssize_t j = 0; j < m; j++) {
-      if (ids[j] < 0 || ids[j] >= n) {
-        PyErr_Format(PyExc_ValueError, "ids[%zd] = %ld outside [0, %zd)", j, ids[j], n);
-        goto done;
-      }
-    }
-  }
-  if (get_buffer(o[5], &b[5], INIT_NIN * m, 0, "d", 8, "IN") < 0) goto done;
-  have[5] = 1;
+  if (env_args(&e, o[0], o[1], o + 2, o[6], o[7], THRUST_ALTITUDE_NS, THRUST_ALTITUDE_NP) < 0) goto done;
+  if (get_buffer(o[5], &in, INIT_NIN * e.m, 0, "d", 8, "IN") < 0) goto done;
+  have_in = 1;
   {
     long env = -1;
     int code;
     Py_BEGIN_ALLOW_THREADS
-    code = initial_thrust_altitude_kernel(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf,
-                               b[6].buf, (long)n, ld, pn, (long)(b[2].len / 8 / n),
-                               (long)(b[3].len / 8 / n), (long)(b[4].len / 8 / n), ids,
-                               (long)m, &env);
+    code = initial_thrust_altitude_kernel(e.p.buf, e.s.buf, e.buf[0].buf, e.buf[1].buf, e.buf[2].buf,
+                               in.buf, e.obs.buf, (long)e.n, e.ld, e.pn, e.rows[0],
+                               e.rows[1], e.rows[2], e.id, (long)e.m, &env);
     Py_END_ALLOW_THREADS
     res = Py_BuildValue("(il)", code, env);
   }
 done:
-  if (have_ids) PyBuffer_Release(&ib);
-  for (int k = 0; k < 7; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  if (have_in) PyBuffer_Release(&in);
+  env_args_release(&e);
   return res;
 }
 

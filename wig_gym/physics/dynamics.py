@@ -416,8 +416,8 @@ def _rk4_message(code: int) -> str:
     return checks[code - 1] if 0 < code <= len(checks) else checks[-1]
 
 
-def _one(value: Any, name: str, width: int) -> np.ndarray:
-    """``width`` real numbers as float64 (``ValueError`` naming ``name`` otherwise)."""
+def _real(name: str, value: Any) -> np.ndarray:
+    """``value`` as an array of real numbers, or ``ValueError`` naming ``name``."""
     try:
         a = np.asarray(value)
         ok = a.dtype.kind in "biuf"
@@ -425,6 +425,12 @@ def _one(value: Any, name: str, width: int) -> np.ndarray:
         ok = False
     if not ok:
         raise ValueError(f"{name} must be real numbers, got {value!r}")
+    return a
+
+
+def _one(value: Any, name: str, width: int) -> np.ndarray:
+    """``width`` real numbers as float64 (``ValueError`` naming ``name`` otherwise)."""
+    a = _real(name, value)
     if a.shape != (width,):
         raise ValueError(f"{name} must have shape ({width},), got {a.shape}")
     return a.astype(np.float64)
@@ -432,13 +438,7 @@ def _one(value: Any, name: str, width: int) -> np.ndarray:
 
 def _broadcast(name: str, value: Any, shape: tuple[int, int]) -> np.ndarray:
     """``value`` (real numbers) broadcast to ``shape``, or ``ValueError`` naming it."""
-    try:
-        a = np.asarray(value)
-        ok = a.dtype.kind in "biuf"
-    except (TypeError, ValueError, RuntimeError):
-        ok = False
-    if not ok:
-        raise ValueError(f"{name} must be real numbers, got {value!r}")
+    a = _real(name, value)
     try:
         return np.broadcast_to(a, shape)
     except ValueError:
@@ -448,9 +448,7 @@ def _broadcast(name: str, value: Any, shape: tuple[int, int]) -> np.ndarray:
 
 def _rows(name: str, value: Any, width: int) -> np.ndarray:
     """``(N, width)`` real numbers as contiguous float64 rows ``(width, N)``."""
-    a = np.asarray(value)
-    if a.dtype.kind not in "biuf":
-        raise ValueError(f"{name} must be real numbers, got dtype {a.dtype}")
+    a = _real(name, value)
     if a.ndim != 2 or a.shape[1] != width:
         raise ValueError(f"{name} must have shape (N, {width}), got {a.shape}")
     return np.ascontiguousarray(a.T, dtype=np.float64)
