@@ -4,15 +4,16 @@ A :class:`Task` holds a task's difficulty settings and supplies
 
 * :meth:`Task.sample` - the initial condition and command schedule of an episode
   (scalar Python, one env at a time, from that env's own ``np.random.Generator``);
-* :meth:`Task.make_reward` and :meth:`Task.make_progress` - the per-step reward and
-  the success bookkeeping, written once as code generic over Python floats and NumPy
-  arrays (see :class:`Backend`), so that the single env (floats, fast) and the vector
-  env (arrays) compute bit-identical values.
+* :meth:`Task.reward` and :meth:`Task.progress` - the per-step reward and the success
+  bookkeeping on the task's named memory (:attr:`Task.memory_fields`) and settings
+  (:attr:`Task.param_fields`), written once as code generic over the
+  :class:`~wig_gym.physics.backend.Backend`, so that every backend (floats, arrays, the
+  generated kernel) computes bit-identical values.
 
-:func:`build_evaluator` wraps those into the per-step evaluation common to all tasks
-(observation, termination, reward, success). The generic code uses only ``+ - * /``,
-comparisons, ``|``/``&`` on booleans and the backend's ``min``/``max``/``abs``/``sin``/
-``where``: their results do not depend on the backend (IEEE arithmetic is correctly
+:func:`wig_gym.envs.transition.evaluate` wraps those into the per-step evaluation common
+to all tasks (observation, termination, reward, success). The generic code uses only
+``+ - * /``, comparisons, ``|``/``&`` on booleans and the backend's ``min``/``max``/
+``abs``/``sin``/``where``: their results do not depend on the backend (IEEE arithmetic is correctly
 rounded; libm and NumPy agree on ``sin``, which ``tests/test_dynamics.py`` guards).
 No ``exp``/``log``/``pow``/``tanh``, whose last bits differ between libm and NumPy.
 """
