@@ -718,6 +718,12 @@ def call(fn, args, must_reject=False, what=""):
     except REJECT:
         count["rejected"] += 1
         return "rejected"
+    # step1_*: an action it does not take as it is comes back as NEED_ACTION (the caller
+    # converts it), a used-up noise block as NEED_NOISE: refusals, not reads.
+    if (fn.__name__.startswith("step1_") and isinstance(r, tuple)
+            and r[0] in (_kernel_py.NEED_ACTION, _kernel_py.NEED_NOISE)):
+        count["rejected"] += 1
+        return "rejected"
     assert not must_reject, f"{fn.__name__}: {what} was accepted"
     return r
 
@@ -765,6 +771,7 @@ for name in REAL:
 # short may still be whole rows when N = 1), which are safe to fill with garbage (not K/P/TAB:
 # a corrupt tab_n is the table test below).
 ROLES = {"rk4_rows": (None, (), (2, 3, 4, 5, 6, 7)),
+         "step1_": (None, (2, 3, 4), (1, 2, 3, 4, 6)),
          "step_": (8, (2, 3, 4), (1, 2, 3, 4, 6)),
          "initial_": (7, (2, 3, 4), (1, 2, 3, 4, 5)),
          "info_dict_": (None, (), (1,)),
@@ -823,6 +830,8 @@ for (name, ctx), args in sorted(RECORDED.items(), key=lambda kv: kv[0]):
         else:
             variants = []
         for label, v, must_reject in variants:
+            if name.startswith("step1_") and k == 6 and label == "as another dtype":
+                must_reject = False  # step1 takes float32 and float64 actions as they are
             bad = _copies(args)
             bad[k] = v
             call(fn, bad, must_reject, f"{ctx}: argument {k} {label}")

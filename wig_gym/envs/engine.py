@@ -94,6 +94,7 @@ class Engine:
         self.initial_c = getattr(_kernel, f"initial_{name}") if self.compiled else None
         self.info_c = getattr(_kernel, f"info_{name}") if self.compiled else None
         self.info_dict_c = getattr(_kernel, f"info_dict_{name}") if self.compiled else None
+        self.step1_c = getattr(_kernel, f"step1_{name}") if self.compiled else None
         self.initial_py = getattr(_kernel_py, f"initial_{name}")
         self.info_py = getattr(_kernel_py, f"info_{name}")
         self.kernel_c = getattr(_kernel, f"step_{name}") if self.compiled else None
@@ -277,6 +278,38 @@ class Engine:
         out = np.array(o, dtype=np.float32)
         np.clip(out, -C.OBS_LIMIT, C.OBS_LIMIT, out=out)
         self.obs[sel] = out.T
+
+    def step_one(self, action: Any, rng: np.random.Generator,
+                 parse: Any) -> tuple[float, bool, bool, dict[str, Any]]:
+        """The one env's step under ``action``: ``(reward, terminated, truncated, info)``.
+
+        Compiled: one kernel call for the step and the info, which takes a float32/float64
+        array as it is; anything else goes through ``parse(action) -> float64 array`` (the
+        adapter's check). A used-up noise block is refilled from ``rng`` first.
+        """
+        st = self.state
+        if self.step1_c is not None:
+            call = self.step1_c
+            args = (self.params.buffer, st.buffer, st.noise, st.hist, st.targets,
+                    self.tables.flat)
+            code, r, term, trunc, info = call(*args, action, self.obs)
+            if code == _kernel_py.NEED_NOISE:
+                self.refill(rng)
+                code, r, term, trunc, info = call(*args, action, self.obs)
+            if code == _kernel_py.NEED_ACTION:
+                self.actions[:] = parse(action)
+                code, r, term, trunc, info = call(*args, self.actions, self.obs)
+            if code:
+                self._fail(code, int(r))
+            return r, term, trunc, info
+        self.actions[:] = parse(action)
+        if st.s[self.state_layout.index["noise_row"]] == _NB:
+            self.refill(rng)
+        self.step()
+        s = st.s
+        k = self.state_layout.index
+        return (float(s[k["reward"]]), bool(s[k["terminated"]] > 0.5),
+                bool(s[k["truncated"]] > 0.5), self.info())
 
     def _fail(self, code: int, env: int) -> None:
         if code == _kernel_py.OOB:

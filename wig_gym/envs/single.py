@@ -23,8 +23,6 @@ from . import constants as C
 from .engine import Engine, env_signature, make_engine
 from .tasks import FlareTask, HeightTask, Task, ThrustAltitudeTask
 
-_BIG = 1.7976931348623157e308  # the largest float: -_BIG < x < _BIG is "finite"
-
 
 def observation_space() -> spaces.Box:
     """The observation space shared by all WIG envs (float32, ``OBS_LIMIT`` bounds)."""
@@ -186,8 +184,6 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
             deque(maxlen=C.RENDER_HISTORY_STEPS) if render_mode is not None else None)
         self._window: Any = None
         self._started = False
-        self._k_flags = tuple(engine.state_layout.index[n]
-                              for n in ("reward", "terminated", "truncated", "noise_row"))
 
     @property
     def physics(self):  # pragma: no cover - the earlier name
@@ -228,34 +224,15 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        eng = self.engine
-        act = eng.actions
-        # Fast path: a float array of the right shape of finite values (the kernel
-        # saturates to [-1, 1]; comparisons are False for NaN, so NaN takes the slow path).
-        if type(action) is np.ndarray and action.shape == self._ashape and (
-                action.dtype.kind == "f"):
-            vals = action.tolist()
-            a0 = vals[0]
-            a1 = vals[1] if self._adim == 2 else 0.0
-            if -_BIG < a0 < _BIG and -_BIG < a1 < _BIG:
-                act[0] = a0
-                if self._adim == 2:
-                    act[1] = a1
-            else:
-                act[:] = parse_action(action, self._adim)
-        else:
-            act[:] = parse_action(action, self._adim)
-        s = eng.state.s
-        kr, kt, ku, kn = self._k_flags
-        if s[kn] == C.NOISE_BLOCK_STEPS:  # the noise block is used up: a new one
-            eng.refill(self.np_random)
-        eng.step()
-        info = eng.info()
+        reward, term, trunc, info = self.engine.step_one(action, self.np_random, self._parse)
         if self._history is not None:
             self._history.append((info["t_s"], info["height_m"]))
             if self.render_mode == "human":
                 self.render()
-        return (eng.obs.copy(), float(s[kr]), bool(s[kt] > 0.5), bool(s[ku] > 0.5), info)
+        return self.engine.obs.copy(), reward, term, trunc, info
+
+    def _parse(self, action: Any) -> np.ndarray:
+        return parse_action(action, self._adim)
 
     # -- rendering -----------------------------------------------------------------------
     def render_view(self) -> dict[str, Any]:

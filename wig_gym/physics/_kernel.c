@@ -14,6 +14,8 @@
 #define OBS_LIMIT 0x1.4000000000000p+4
 #define OOB 999
 #define INIT_NIN 8
+#define NEED_NOISE -3
+#define NEED_ACTION -2
 
 /* CPython's float floor division (float_floor_div), for bit-identical results. */
 static double wig_floordiv(double vx, double wx) {
@@ -2263,6 +2265,11 @@ static int step_height_kernel(const double *P, double *S, const double *NZ,
   return 0;
 }
 
+#define HEIGHT_K_REWARD 23
+#define HEIGHT_K_TERMINATED 24
+#define HEIGHT_K_TRUNCATED 25
+#define HEIGHT_K_NOISE_ROW 16
+
 static int initial_flare_kernel(const double *P, double *S, const double *NZ,
     double *HI, const double *TG, const double *IN, float *OBS, long N, long LD,
     long PN, long ROWS_NZ, long ROWS_HI, long ROWS_TG, const long *ids, long m,
@@ -3704,6 +3711,11 @@ static int step_flare_kernel(const double *P, double *S, const double *NZ,
   return 0;
 }
 
+#define FLARE_K_REWARD 23
+#define FLARE_K_TERMINATED 24
+#define FLARE_K_TRUNCATED 25
+#define FLARE_K_NOISE_ROW 16
+
 static int initial_thrust_altitude_kernel(const double *P, double *S, const double *NZ,
     double *HI, const double *TG, const double *IN, float *OBS, long N, long LD,
     long PN, long ROWS_NZ, long ROWS_HI, long ROWS_TG, const long *ids, long m,
@@ -5105,6 +5117,11 @@ static int step_thrust_altitude_kernel(const double *P, double *S, const double 
   return 0;
 }
 
+#define THRUST_ALTITUDE_K_REWARD 23
+#define THRUST_ALTITUDE_K_TERMINATED 24
+#define THRUST_ALTITUDE_K_TRUNCATED 25
+#define THRUST_ALTITUDE_K_NOISE_ROW 16
+
 static PyObject *py_rk4_rows(PyObject *self, PyObject *args) {
   PyObject *o[8];
   double dt;
@@ -5312,35 +5329,112 @@ done:
 
 
 
+/* The info of one env (flat P and S) as a dict (interned keys; flags as bools). */
+static PyObject *info_dict_height(const double *P, const double *S) {
+  double out[HEIGHT_NINFO];
+  info_height_kernel(P, S, out, 1, 1, 1);
+  PyObject *res = PyDict_New();
+  if (res == NULL) return NULL;
+  for (int k = 0; k < HEIGHT_NINFO; k++) {
+    if (height_info_names[k] == NULL) {
+      height_info_names[k] = PyUnicode_InternFromString(height_info_keys[k]);
+      if (height_info_names[k] == NULL) { Py_DECREF(res); return NULL; }
+    }
+    PyObject *v = height_info_flags[k] ? PyBool_FromLong(out[k] != 0.0) : PyFloat_FromDouble(out[k]);
+    if (v == NULL || PyDict_SetItem(res, height_info_names[k], v) < 0) {
+      Py_XDECREF(v);
+      Py_DECREF(res);
+      return NULL;
+    }
+    Py_DECREF(v);
+  }
+  return res;
+}
+
 static PyObject *py_info_dict_height(PyObject *self, PyObject *args) {
   PyObject *o[2];
   if (!PyArg_ParseTuple(args, "OO", &o[0], &o[1])) return NULL;
   Py_buffer b[2];
   int have[2] = {0};
   PyObject *res = NULL;
-  double out[HEIGHT_NINFO];
   if (get_buffer(o[0], &b[0], HEIGHT_NP, 0, "d", 8, "P") < 0) goto done;
   have[0] = 1;
   if (get_buffer(o[1], &b[1], HEIGHT_NS, 0, "d", 8, "S") < 0) goto done;
   have[1] = 1;
-  info_height_kernel(b[0].buf, b[1].buf, out, 1, 1, 1);
-  res = PyDict_New();
-  if (res == NULL) goto done;
-  for (int k = 0; k < HEIGHT_NINFO; k++) {
-    if (height_info_names[k] == NULL) {
-      height_info_names[k] = PyUnicode_InternFromString(height_info_keys[k]);
-      if (height_info_names[k] == NULL) { Py_CLEAR(res); goto done; }
-    }
-    PyObject *v = height_info_flags[k] ? PyBool_FromLong(out[k] != 0.0) : PyFloat_FromDouble(out[k]);
-    if (v == NULL || PyDict_SetItem(res, height_info_names[k], v) < 0) {
-      Py_XDECREF(v);
-      Py_CLEAR(res);
-      goto done;
-    }
-    Py_DECREF(v);
-  }
+  res = info_dict_height(b[0].buf, b[1].buf);
 done:
   for (int k = 0; k < 2; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  return res;
+}
+
+
+
+/* One env's step and its info in one call (the single env's hot path). ACTION is the
+   caller's action: any C-contiguous float32 or float64 buffer of ADIM finite numbers (else
+   code NEED_ACTION: convert and check it, then call again with a float64 array). When the
+   noise block is used up the step does not run (code NEED_NOISE: draw a new block, then
+   call again). Returns (code, reward, terminated, truncated, info); when code is a failed
+   check, reward is the env index and info None. */
+static PyObject *py_step1_height(PyObject *self, PyObject *args) {
+  PyObject *o[8];
+  if (!PyArg_ParseTuple(args, "OOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
+                        &o[7])) return NULL;
+  EnvArgs e;
+  Py_buffer tab, act;
+  int have_tab = 0;
+  PyObject *res = NULL;
+  double a[HEIGHT_ADIM];
+  if (env_args(&e, o[0], o[1], o + 2, o[7], Py_None, HEIGHT_NS, HEIGHT_NP) < 0) goto done;
+  if (e.n != 1 || e.ld != 1 || e.pn != 1) {
+    PyErr_SetString(PyExc_ValueError, "step1 takes one env (flat P and S)");
+    goto done;
+  }
+  if (get_buffer(o[5], &tab, -1, 0, "d", 8, "TAB") < 0) goto done;
+  have_tab = 1;
+  if (tab.len == 0 || tab.len % (ROW * 8)) {
+    PyErr_SetString(PyExc_ValueError, "TAB must hold whole rows");
+    goto done;
+  }
+  const double *S = e.s.buf;
+  if (S[HEIGHT_K_NOISE_ROW] == (double)(e.rows[0] / 4)) {
+    res = Py_BuildValue("(iOOOO)", NEED_NOISE, Py_None, Py_None, Py_None, Py_None);
+    goto done;
+  }
+  int ok = 0;
+  if (PyObject_GetBuffer(o[6], &act, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) == 0) {
+    const char *f = act.format ? act.format : "B";
+    if (act.itemsize == 4 && strcmp(f, "f") == 0 && act.len == 4 * HEIGHT_ADIM) {
+      for (int k = 0; k < HEIGHT_ADIM; k++) a[k] = (double)((const float *)act.buf)[k];
+      ok = 1;
+    } else if (act.itemsize == 8 && strcmp(f, "d") == 0 && act.len == 8 * HEIGHT_ADIM) {
+      for (int k = 0; k < HEIGHT_ADIM; k++) a[k] = ((const double *)act.buf)[k];
+      ok = 1;
+    }
+    PyBuffer_Release(&act);
+  } else {
+    PyErr_Clear();
+  }
+  for (int k = 0; ok && k < HEIGHT_ADIM; k++) ok = isfinite(a[k]);
+  if (!ok) {
+    res = Py_BuildValue("(iOOOO)", NEED_ACTION, Py_None, Py_None, Py_None, Py_None);
+    goto done;
+  }
+  long env = -1;
+  int code = step_height_kernel(e.p.buf, e.s.buf, e.buf[0].buf, e.buf[1].buf, e.buf[2].buf,
+                              tab.buf, (long)(tab.len / (ROW * 8)), a, e.obs.buf, 1, 1,
+                              1, e.rows[0], e.rows[1], e.rows[2], NULL, 1, &env);
+  if (code) {
+    res = Py_BuildValue("(ilOOO)", code, env, Py_None, Py_None, Py_None);
+    goto done;
+  }
+  PyObject *info = info_dict_height(e.p.buf, S);
+  if (info == NULL) goto done;
+  res = Py_BuildValue("(idOON)", 0, S[HEIGHT_K_REWARD],
+                      S[HEIGHT_K_TERMINATED] != 0.0 ? Py_True : Py_False,
+                      S[HEIGHT_K_TRUNCATED] != 0.0 ? Py_True : Py_False, info);
+done:
+  if (have_tab) PyBuffer_Release(&tab);
+  env_args_release(&e);
   return res;
 }
 
@@ -5442,35 +5536,112 @@ done:
 
 
 
+/* The info of one env (flat P and S) as a dict (interned keys; flags as bools). */
+static PyObject *info_dict_flare(const double *P, const double *S) {
+  double out[FLARE_NINFO];
+  info_flare_kernel(P, S, out, 1, 1, 1);
+  PyObject *res = PyDict_New();
+  if (res == NULL) return NULL;
+  for (int k = 0; k < FLARE_NINFO; k++) {
+    if (flare_info_names[k] == NULL) {
+      flare_info_names[k] = PyUnicode_InternFromString(flare_info_keys[k]);
+      if (flare_info_names[k] == NULL) { Py_DECREF(res); return NULL; }
+    }
+    PyObject *v = flare_info_flags[k] ? PyBool_FromLong(out[k] != 0.0) : PyFloat_FromDouble(out[k]);
+    if (v == NULL || PyDict_SetItem(res, flare_info_names[k], v) < 0) {
+      Py_XDECREF(v);
+      Py_DECREF(res);
+      return NULL;
+    }
+    Py_DECREF(v);
+  }
+  return res;
+}
+
 static PyObject *py_info_dict_flare(PyObject *self, PyObject *args) {
   PyObject *o[2];
   if (!PyArg_ParseTuple(args, "OO", &o[0], &o[1])) return NULL;
   Py_buffer b[2];
   int have[2] = {0};
   PyObject *res = NULL;
-  double out[FLARE_NINFO];
   if (get_buffer(o[0], &b[0], FLARE_NP, 0, "d", 8, "P") < 0) goto done;
   have[0] = 1;
   if (get_buffer(o[1], &b[1], FLARE_NS, 0, "d", 8, "S") < 0) goto done;
   have[1] = 1;
-  info_flare_kernel(b[0].buf, b[1].buf, out, 1, 1, 1);
-  res = PyDict_New();
-  if (res == NULL) goto done;
-  for (int k = 0; k < FLARE_NINFO; k++) {
-    if (flare_info_names[k] == NULL) {
-      flare_info_names[k] = PyUnicode_InternFromString(flare_info_keys[k]);
-      if (flare_info_names[k] == NULL) { Py_CLEAR(res); goto done; }
-    }
-    PyObject *v = flare_info_flags[k] ? PyBool_FromLong(out[k] != 0.0) : PyFloat_FromDouble(out[k]);
-    if (v == NULL || PyDict_SetItem(res, flare_info_names[k], v) < 0) {
-      Py_XDECREF(v);
-      Py_CLEAR(res);
-      goto done;
-    }
-    Py_DECREF(v);
-  }
+  res = info_dict_flare(b[0].buf, b[1].buf);
 done:
   for (int k = 0; k < 2; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  return res;
+}
+
+
+
+/* One env's step and its info in one call (the single env's hot path). ACTION is the
+   caller's action: any C-contiguous float32 or float64 buffer of ADIM finite numbers (else
+   code NEED_ACTION: convert and check it, then call again with a float64 array). When the
+   noise block is used up the step does not run (code NEED_NOISE: draw a new block, then
+   call again). Returns (code, reward, terminated, truncated, info); when code is a failed
+   check, reward is the env index and info None. */
+static PyObject *py_step1_flare(PyObject *self, PyObject *args) {
+  PyObject *o[8];
+  if (!PyArg_ParseTuple(args, "OOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
+                        &o[7])) return NULL;
+  EnvArgs e;
+  Py_buffer tab, act;
+  int have_tab = 0;
+  PyObject *res = NULL;
+  double a[FLARE_ADIM];
+  if (env_args(&e, o[0], o[1], o + 2, o[7], Py_None, FLARE_NS, FLARE_NP) < 0) goto done;
+  if (e.n != 1 || e.ld != 1 || e.pn != 1) {
+    PyErr_SetString(PyExc_ValueError, "step1 takes one env (flat P and S)");
+    goto done;
+  }
+  if (get_buffer(o[5], &tab, -1, 0, "d", 8, "TAB") < 0) goto done;
+  have_tab = 1;
+  if (tab.len == 0 || tab.len % (ROW * 8)) {
+    PyErr_SetString(PyExc_ValueError, "TAB must hold whole rows");
+    goto done;
+  }
+  const double *S = e.s.buf;
+  if (S[FLARE_K_NOISE_ROW] == (double)(e.rows[0] / 4)) {
+    res = Py_BuildValue("(iOOOO)", NEED_NOISE, Py_None, Py_None, Py_None, Py_None);
+    goto done;
+  }
+  int ok = 0;
+  if (PyObject_GetBuffer(o[6], &act, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) == 0) {
+    const char *f = act.format ? act.format : "B";
+    if (act.itemsize == 4 && strcmp(f, "f") == 0 && act.len == 4 * FLARE_ADIM) {
+      for (int k = 0; k < FLARE_ADIM; k++) a[k] = (double)((const float *)act.buf)[k];
+      ok = 1;
+    } else if (act.itemsize == 8 && strcmp(f, "d") == 0 && act.len == 8 * FLARE_ADIM) {
+      for (int k = 0; k < FLARE_ADIM; k++) a[k] = ((const double *)act.buf)[k];
+      ok = 1;
+    }
+    PyBuffer_Release(&act);
+  } else {
+    PyErr_Clear();
+  }
+  for (int k = 0; ok && k < FLARE_ADIM; k++) ok = isfinite(a[k]);
+  if (!ok) {
+    res = Py_BuildValue("(iOOOO)", NEED_ACTION, Py_None, Py_None, Py_None, Py_None);
+    goto done;
+  }
+  long env = -1;
+  int code = step_flare_kernel(e.p.buf, e.s.buf, e.buf[0].buf, e.buf[1].buf, e.buf[2].buf,
+                              tab.buf, (long)(tab.len / (ROW * 8)), a, e.obs.buf, 1, 1,
+                              1, e.rows[0], e.rows[1], e.rows[2], NULL, 1, &env);
+  if (code) {
+    res = Py_BuildValue("(ilOOO)", code, env, Py_None, Py_None, Py_None);
+    goto done;
+  }
+  PyObject *info = info_dict_flare(e.p.buf, S);
+  if (info == NULL) goto done;
+  res = Py_BuildValue("(idOON)", 0, S[FLARE_K_REWARD],
+                      S[FLARE_K_TERMINATED] != 0.0 ? Py_True : Py_False,
+                      S[FLARE_K_TRUNCATED] != 0.0 ? Py_True : Py_False, info);
+done:
+  if (have_tab) PyBuffer_Release(&tab);
+  env_args_release(&e);
   return res;
 }
 
@@ -5572,35 +5743,112 @@ done:
 
 
 
+/* The info of one env (flat P and S) as a dict (interned keys; flags as bools). */
+static PyObject *info_dict_thrust_altitude(const double *P, const double *S) {
+  double out[THRUST_ALTITUDE_NINFO];
+  info_thrust_altitude_kernel(P, S, out, 1, 1, 1);
+  PyObject *res = PyDict_New();
+  if (res == NULL) return NULL;
+  for (int k = 0; k < THRUST_ALTITUDE_NINFO; k++) {
+    if (thrust_altitude_info_names[k] == NULL) {
+      thrust_altitude_info_names[k] = PyUnicode_InternFromString(thrust_altitude_info_keys[k]);
+      if (thrust_altitude_info_names[k] == NULL) { Py_DECREF(res); return NULL; }
+    }
+    PyObject *v = thrust_altitude_info_flags[k] ? PyBool_FromLong(out[k] != 0.0) : PyFloat_FromDouble(out[k]);
+    if (v == NULL || PyDict_SetItem(res, thrust_altitude_info_names[k], v) < 0) {
+      Py_XDECREF(v);
+      Py_DECREF(res);
+      return NULL;
+    }
+    Py_DECREF(v);
+  }
+  return res;
+}
+
 static PyObject *py_info_dict_thrust_altitude(PyObject *self, PyObject *args) {
   PyObject *o[2];
   if (!PyArg_ParseTuple(args, "OO", &o[0], &o[1])) return NULL;
   Py_buffer b[2];
   int have[2] = {0};
   PyObject *res = NULL;
-  double out[THRUST_ALTITUDE_NINFO];
   if (get_buffer(o[0], &b[0], THRUST_ALTITUDE_NP, 0, "d", 8, "P") < 0) goto done;
   have[0] = 1;
   if (get_buffer(o[1], &b[1], THRUST_ALTITUDE_NS, 0, "d", 8, "S") < 0) goto done;
   have[1] = 1;
-  info_thrust_altitude_kernel(b[0].buf, b[1].buf, out, 1, 1, 1);
-  res = PyDict_New();
-  if (res == NULL) goto done;
-  for (int k = 0; k < THRUST_ALTITUDE_NINFO; k++) {
-    if (thrust_altitude_info_names[k] == NULL) {
-      thrust_altitude_info_names[k] = PyUnicode_InternFromString(thrust_altitude_info_keys[k]);
-      if (thrust_altitude_info_names[k] == NULL) { Py_CLEAR(res); goto done; }
-    }
-    PyObject *v = thrust_altitude_info_flags[k] ? PyBool_FromLong(out[k] != 0.0) : PyFloat_FromDouble(out[k]);
-    if (v == NULL || PyDict_SetItem(res, thrust_altitude_info_names[k], v) < 0) {
-      Py_XDECREF(v);
-      Py_CLEAR(res);
-      goto done;
-    }
-    Py_DECREF(v);
-  }
+  res = info_dict_thrust_altitude(b[0].buf, b[1].buf);
 done:
   for (int k = 0; k < 2; k++) if (have[k]) PyBuffer_Release(&b[k]);
+  return res;
+}
+
+
+
+/* One env's step and its info in one call (the single env's hot path). ACTION is the
+   caller's action: any C-contiguous float32 or float64 buffer of ADIM finite numbers (else
+   code NEED_ACTION: convert and check it, then call again with a float64 array). When the
+   noise block is used up the step does not run (code NEED_NOISE: draw a new block, then
+   call again). Returns (code, reward, terminated, truncated, info); when code is a failed
+   check, reward is the env index and info None. */
+static PyObject *py_step1_thrust_altitude(PyObject *self, PyObject *args) {
+  PyObject *o[8];
+  if (!PyArg_ParseTuple(args, "OOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
+                        &o[7])) return NULL;
+  EnvArgs e;
+  Py_buffer tab, act;
+  int have_tab = 0;
+  PyObject *res = NULL;
+  double a[THRUST_ALTITUDE_ADIM];
+  if (env_args(&e, o[0], o[1], o + 2, o[7], Py_None, THRUST_ALTITUDE_NS, THRUST_ALTITUDE_NP) < 0) goto done;
+  if (e.n != 1 || e.ld != 1 || e.pn != 1) {
+    PyErr_SetString(PyExc_ValueError, "step1 takes one env (flat P and S)");
+    goto done;
+  }
+  if (get_buffer(o[5], &tab, -1, 0, "d", 8, "TAB") < 0) goto done;
+  have_tab = 1;
+  if (tab.len == 0 || tab.len % (ROW * 8)) {
+    PyErr_SetString(PyExc_ValueError, "TAB must hold whole rows");
+    goto done;
+  }
+  const double *S = e.s.buf;
+  if (S[THRUST_ALTITUDE_K_NOISE_ROW] == (double)(e.rows[0] / 4)) {
+    res = Py_BuildValue("(iOOOO)", NEED_NOISE, Py_None, Py_None, Py_None, Py_None);
+    goto done;
+  }
+  int ok = 0;
+  if (PyObject_GetBuffer(o[6], &act, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) == 0) {
+    const char *f = act.format ? act.format : "B";
+    if (act.itemsize == 4 && strcmp(f, "f") == 0 && act.len == 4 * THRUST_ALTITUDE_ADIM) {
+      for (int k = 0; k < THRUST_ALTITUDE_ADIM; k++) a[k] = (double)((const float *)act.buf)[k];
+      ok = 1;
+    } else if (act.itemsize == 8 && strcmp(f, "d") == 0 && act.len == 8 * THRUST_ALTITUDE_ADIM) {
+      for (int k = 0; k < THRUST_ALTITUDE_ADIM; k++) a[k] = ((const double *)act.buf)[k];
+      ok = 1;
+    }
+    PyBuffer_Release(&act);
+  } else {
+    PyErr_Clear();
+  }
+  for (int k = 0; ok && k < THRUST_ALTITUDE_ADIM; k++) ok = isfinite(a[k]);
+  if (!ok) {
+    res = Py_BuildValue("(iOOOO)", NEED_ACTION, Py_None, Py_None, Py_None, Py_None);
+    goto done;
+  }
+  long env = -1;
+  int code = step_thrust_altitude_kernel(e.p.buf, e.s.buf, e.buf[0].buf, e.buf[1].buf, e.buf[2].buf,
+                              tab.buf, (long)(tab.len / (ROW * 8)), a, e.obs.buf, 1, 1,
+                              1, e.rows[0], e.rows[1], e.rows[2], NULL, 1, &env);
+  if (code) {
+    res = Py_BuildValue("(ilOOO)", code, env, Py_None, Py_None, Py_None);
+    goto done;
+  }
+  PyObject *info = info_dict_thrust_altitude(e.p.buf, S);
+  if (info == NULL) goto done;
+  res = Py_BuildValue("(idOON)", 0, S[THRUST_ALTITUDE_K_REWARD],
+                      S[THRUST_ALTITUDE_K_TERMINATED] != 0.0 ? Py_True : Py_False,
+                      S[THRUST_ALTITUDE_K_TRUNCATED] != 0.0 ? Py_True : Py_False, info);
+done:
+  if (have_tab) PyBuffer_Release(&tab);
+  env_args_release(&e);
   return res;
 }
 
@@ -5610,14 +5858,17 @@ static PyMethodDef methods[] = {
   {"initial_height", py_initial_height, METH_VARARGS, "initial_height(P, S, NZ, HI, TG, IN, OBS, ids) -> (code, env)"},
   {"info_height", py_info_height, METH_VARARGS, "info_height(P, S, OUT, N): the info entries as rows of OUT (NINFO, LD)"},
   {"info_dict_height", py_info_dict_height, METH_VARARGS, "info_dict_height(P, S): the info of one env (flat P and S) as a dict"},
+  {"step1_height", py_step1_height, METH_VARARGS, "step1_height(P, S, NZ, HI, TG, TAB, ACTION, OBS) -> (code, reward, terminated, truncated, info): one env's step and its info in one call"},
   {"step_flare", py_step_flare, METH_VARARGS, "step_flare(P, S, NZ, HI, TG, TAB, A, OBS, ids) -> (code, env)"},
   {"initial_flare", py_initial_flare, METH_VARARGS, "initial_flare(P, S, NZ, HI, TG, IN, OBS, ids) -> (code, env)"},
   {"info_flare", py_info_flare, METH_VARARGS, "info_flare(P, S, OUT, N): the info entries as rows of OUT (NINFO, LD)"},
   {"info_dict_flare", py_info_dict_flare, METH_VARARGS, "info_dict_flare(P, S): the info of one env (flat P and S) as a dict"},
+  {"step1_flare", py_step1_flare, METH_VARARGS, "step1_flare(P, S, NZ, HI, TG, TAB, ACTION, OBS) -> (code, reward, terminated, truncated, info): one env's step and its info in one call"},
   {"step_thrust_altitude", py_step_thrust_altitude, METH_VARARGS, "step_thrust_altitude(P, S, NZ, HI, TG, TAB, A, OBS, ids) -> (code, env)"},
   {"initial_thrust_altitude", py_initial_thrust_altitude, METH_VARARGS, "initial_thrust_altitude(P, S, NZ, HI, TG, IN, OBS, ids) -> (code, env)"},
   {"info_thrust_altitude", py_info_thrust_altitude, METH_VARARGS, "info_thrust_altitude(P, S, OUT, N): the info entries as rows of OUT (NINFO, LD)"},
   {"info_dict_thrust_altitude", py_info_dict_thrust_altitude, METH_VARARGS, "info_dict_thrust_altitude(P, S): the info of one env (flat P and S) as a dict"},
+  {"step1_thrust_altitude", py_step1_thrust_altitude, METH_VARARGS, "step1_thrust_altitude(P, S, NZ, HI, TG, TAB, ACTION, OBS) -> (code, reward, terminated, truncated, info): one env's step and its info in one call"},
   {NULL, NULL, 0, NULL}
 };
 

@@ -9,6 +9,8 @@ from math import sin as _sin, sqrt as _sqrt
 
 OBS_LIMIT = 20.0
 OOB = 999
+NEED_NOISE = -3
+NEED_ACTION = -2
 RK4_CONSTANTS = ('mu', 'kq', 'cl0', 't_max', 't_slope', 'v_ref', 'cl_de', 'cm_de', 'cl_tail', 'cm_tail', 'a_stall', 'stall_w', 'stall_w2', 'stall_inv_w2', 'd_stall', 'cmq', 'tab_n')
 RK4_CHECKS = ('state v must be finite', 'state gamma must be finite', 'state theta must be finite', 'state q must be finite', 'state z must be finite', 'state x must be finite', 'state v (speed) must be > 0', 'the step from this state diverged (non-finite result)')
 
