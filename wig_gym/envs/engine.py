@@ -40,6 +40,7 @@ from wig_gym.physics import _kernel_py
 
 _DEG = 180.0 / math.pi
 _NB = C.NOISE_BLOCK_STEPS
+_BIG = 1.7976931348623157e308  # the largest float: -_BIG < x < _BIG is "finite"
 
 
 @lru_cache(maxsize=256)
@@ -302,14 +303,28 @@ class Engine:
             if code:
                 self._fail(code, int(r))
             return r, term, trunc, info
-        self.actions[:] = parse(action)
-        if st.s[self.state_layout.index["noise_row"]] == _NB:
-            self.refill(rng)
-        self.step()
-        s = st.s
+        # The generated Python: a float array of the right shape and finite values goes in
+        # as floats (comparisons are False for NaN); anything else through ``parse``.
         k = self.state_layout.index
-        return (float(s[k["reward"]]), bool(s[k["terminated"]] > 0.5),
-                bool(s[k["truncated"]] > 0.5), self.info())
+        vals = None
+        if (type(action) is np.ndarray and action.shape == (self.task.action_dim,)
+                and action.dtype.kind == "f"):
+            vals = action.tolist()
+            if not all(-_BIG < x < _BIG for x in vals):
+                vals = None
+        if vals is None:
+            vals = parse(action).tolist()
+        if st.s[k["noise_row"]] == _NB:
+            self.refill(rng)
+        code = _kernel_py.run(self.kernel_py, self.params.p, st.s, st.noise, st.hist,
+                              st.targets, self.tables.rows, self.o_list, vals[0],
+                              vals[1] if len(vals) > 1 else 0.0)
+        if code:
+            self._fail(code, 0)
+        self.obs[:] = self.o_list
+        s = st.s
+        return (float(s[k["reward"]]), bool(s[k["terminated"]]), bool(s[k["truncated"]]),
+                dict(zip(self.info_keys, self.info_py(self.params.p, s), strict=True)))
 
     def _fail(self, code: int, env: int) -> None:
         if code == _kernel_py.OOB:
