@@ -247,23 +247,15 @@ class Engine:
 
     # -- stepping ------------------------------------------------------------------------
     def step(self, ids: np.ndarray | None = None) -> None:
-        """One transition of every env (or of envs ``ids``) under :attr:`actions`; the
-        observations land in :attr:`obs`, everything else in the state."""
+        """One transition of every env of the batch (or of envs ``ids``) under
+        :attr:`actions`; the observations land in :attr:`obs`, everything else in the
+        state. (The one env steps by :meth:`step_one`.)"""
         st, P = self.state, self.params
         if self.compiled:
             code, env = self.kernel_c(P.buffer, st.buffer, st.noise, st.hist, st.targets,
                                       self.tables.flat, self.actions, self.obs, ids)
             if code:
                 self._fail(code, env)
-            return
-        if self.num_envs is None:
-            a = self.actions
-            code = _kernel_py.run(self.kernel_py, P.p, st.s, st.noise, st.hist, st.targets,
-                                  self.tables.rows, self.o_list, float(a[0]),
-                                  float(a[1]) if len(a) > 1 else 0.0)
-            if code:
-                self._fail(code, 0)
-            self.obs[:] = self.o_list
             return
         sel = slice(None) if ids is None else ids
         n = self.num_envs if ids is None else len(ids)
@@ -324,7 +316,7 @@ class Engine:
         self.obs[:] = self.o_list
         s = st.s
         return (float(s[k["reward"]]), bool(s[k["terminated"]]), bool(s[k["truncated"]]),
-                dict(zip(self.info_keys, self.info_py(self.params.p, s), strict=True)))
+                self.info())
 
     def _fail(self, code: int, env: int) -> None:
         if code == _kernel_py.OOB:
