@@ -60,6 +60,17 @@ def _floordiv_array(a: Any, b: Any) -> Any:
     return np.floor_divide(a, b)
 
 
+def _cond_float(pred: Any, then: Callable[[], Any], other: Callable[[], Any]) -> Any:
+    return then() if pred else other()
+
+
+def _cond_array(pred: Any, then: Callable[[], Any], other: Callable[[], Any]) -> Any:
+    a, b = then(), other()
+    if isinstance(a, tuple):
+        return tuple(np.where(pred, x, y) for x, y in zip(a, b, strict=True))
+    return np.where(pred, a, b)
+
+
 @dataclass(frozen=True)
 class Backend:
     """The operations generic code may call besides arithmetic and comparisons."""
@@ -83,6 +94,12 @@ class Backend:
     rows: Callable[[Any, Any], Any]
     #: Whether values are Python scalars (one env).
     scalar: bool
+    #: ``cond(pred, then, other)``: ``then()`` where ``pred`` else ``other()`` (each a
+    #: function of no arguments returning a value or a tuple of values, and free of side
+    #: effects). One env and the generated code evaluate only the branch taken; arrays
+    #: evaluate both and select. For work that a case makes exactly zero (the stall
+    #: below the stall, a discrete gust that is not there), so skipping it changes no bit.
+    cond: Callable[[Any, Callable[[], Any], Callable[[], Any]], Any] = _cond_float
 
 
 #: Python floats (one env).
@@ -92,4 +109,4 @@ FLOAT = Backend("float", math.sin, math.cos, math.sqrt, min, max, abs, _where_fl
 #: NumPy arrays over envs.
 NUMPY = Backend("numpy", np.sin, np.cos, np.sqrt, np.minimum, np.maximum, np.abs, np.where,
                 np.logical_not, np.isfinite, _floordiv_array, _index_array, _rows_array,
-                False)
+                False, _cond_array)

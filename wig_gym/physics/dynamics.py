@@ -144,7 +144,9 @@ def rhs(B: Backend, K: Any, table: Any, v: Any, gam: Any, th: Any, q: Any, z: An
     alpha = th - gam + agw
     da = alpha - a_t
     de_rel = de - e_t
-    sp = ramp(B, K, alpha - K.a_stall)
+    xs = alpha - K.a_stall
+    # Below the stall the ramp is exactly +0.0: only the stalled evaluate it.
+    sp = B.cond(xs <= -K.stall_w, lambda: 0.0, lambda: ramp(B, K, xs))
     # Eq. (5); the stall takes 2 C_La sp from lift and adds stall drag (both exact zeros
     # below the stall, where sp = +0.0; c_L != -0.0 and c_D > 0 there).
     c_l = K.cl0 + cla * da + K.cl_de * de_rel + fl - 2.0 * cla * sp

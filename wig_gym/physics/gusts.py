@@ -82,10 +82,15 @@ def gust_shape(B: Backend, u: Any, kt: Any, kc: Any) -> Any:
 def discrete_gust(B: Backend, G: Any, x: Any, tail_nd: Any) -> tuple[Any, Any, Any]:
     """``(w_wing, w_tail, u)`` in m/s of the gust ``G`` (:class:`GustParameters` fields)
     at downrange ``x`` (``s_n``); the tail ``tail_nd = l_t / s_n`` behind the wing."""
-    uw = (x - G.gust_x0) * G.gust_inv_l
-    sw = gust_shape(B, uw, G.gust_kt, G.gust_kc)
-    st = gust_shape(B, uw - tail_nd * G.gust_inv_l, G.gust_kt, G.gust_kc)
-    return G.gust_amp_v * sw, G.gust_amp_v * st, G.gust_amp_h * sw
+    def shapes() -> tuple[Any, Any, Any]:
+        uw = (x - G.gust_x0) * G.gust_inv_l
+        sw = gust_shape(B, uw, G.gust_kt, G.gust_kc)
+        st = gust_shape(B, uw - tail_nd * G.gust_inv_l, G.gust_kt, G.gust_kc)
+        return G.gust_amp_v * sw, G.gust_amp_v * st, G.gust_amp_h * sw
+
+    # Without a gust (zero amplitudes) the products are exactly +0.0: skip the shapes.
+    none = (G.gust_amp_v == 0.0) & (G.gust_amp_h == 0.0)
+    return B.cond(none, lambda: (0.0, 0.0, 0.0), shapes)
 
 
 def tail_lag(params: VehicleParams, dt_s: float) -> tuple[int, float]:

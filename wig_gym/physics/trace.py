@@ -90,6 +90,35 @@ class Tracer:
     n: int = 0
     #: Error codes of :meth:`check`, in order: ``(code, message)``.
     checks: list[str] = field(default_factory=list)
+    #: The traced structs (their load caches are scoped by :meth:`cond`).
+    structs: list[Any] = field(default_factory=list)
+
+    def cond(self, pred: Any, then: Any, other: Any) -> Any:
+        """Record both branches as sub-programs; the emitted code runs only one. Loads
+        first made inside a branch stay inside it; a branch may not store or check."""
+        if isinstance(pred, bool):
+            return then() if pred else other()
+        outer = self.ops
+        saved = [dict(st._cur) for st in self.structs]
+        branches = []
+        many = False
+        for fn in (then, other):
+            self.ops = []
+            val = fn()
+            many = isinstance(val, tuple)
+            branches.append((self.ops, val if many else (val,)))
+            for st, cur in zip(self.structs, saved, strict=True):
+                object.__setattr__(st, "_cur", dict(cur))
+        self.ops = outer
+        for body, _ in branches:
+            if any(o.op in ("store", "scatter", "fill", "check", "obs", "out") for o in body):
+                raise ValueError("a branch of cond may not store or check")
+        (ops_t, vt), (ops_f, vf) = branches
+        if len(vt) != len(vf):
+            raise ValueError("the branches of cond give different numbers of values")
+        outs = tuple(self.new(_D) for _ in vt)
+        self.ops.append(Op("cond", None, (pred, ops_t, vt, ops_f, vf, outs)))
+        return outs if many else outs[0]
 
     def new(self, kind: str) -> Sym:
         self.n += 1
@@ -142,7 +171,7 @@ class Tracer:
             lambda x: op("abs", x), lambda c, a, b: op("where", c, a, b),
             lambda x: op("not", x), lambda x: op("isfinite", x),
             lambda a, b: op("floordiv", a, b), lambda u, last: op("index", u, last),
-            lambda table, i: op("rows", table, i), False)
+            lambda table, i: op("rows", table, i), False, self.cond)
 
 
 class Struct:
@@ -154,6 +183,7 @@ class Struct:
         object.__setattr__(self, "_array", array)
         object.__setattr__(self, "_names", {n: k for k, n in enumerate(names)})
         object.__setattr__(self, "_cur", {})
+        tr.structs.append(self)
 
     def __getattr__(self, name: str) -> Any:
         cur = self._cur
@@ -244,11 +274,31 @@ def prune(ops: Sequence[Op]) -> list[Op]:
     live: set[int] = set()
     kept = []
     for o in reversed(ops):
+        if o.op == "cond":
+            if not any(x.id in live for x in o.args[5]):
+                continue
+            kept.append(o)
+            live.update(_operands(o))
+            continue
         if o.out is not None and o.out.id not in live:
             continue
         kept.append(o)
         live.update(x.id for x in o.args if isinstance(x, Sym))
     return kept[::-1]
+
+
+def _operands(o: Op) -> list[int]:
+    """The ids of the symbols an operation reads (for ``cond``: its predicate, and what
+    its branches read and give)."""
+    if o.op != "cond":
+        return [x.id for x in o.args if isinstance(x, Sym)]
+    pred, ops_t, vt, ops_f, vf, _ = o.args
+    ids = [pred.id] if isinstance(pred, Sym) else []
+    for body, vals in ((ops_t, vt), (ops_f, vf)):
+        for b in body:
+            ids += _operands(b)
+        ids += [x.id for x in vals if isinstance(x, Sym)]
+    return ids
 
 
 def emit_c(ops: Sequence[Op], arrays: dict[str, str], fail: str,
@@ -291,71 +341,87 @@ def emit_c(ops: Sequence[Op], arrays: dict[str, str], fail: str,
         return f"g{j}"
 
     ng = 0
-    for o in ops:
-        a = o.args
-        if o.op == "store":
-            lines.append(f"{at(a[0], a[1])} = {v(a[2])};")
-            continue
-        if o.op == "scatter":
-            ng += 1
-            g = bounded(a[0], a[1], ng)
-            lines.append(f"{arrays[a[0]]}[i * ROWS_{arrays[a[0]]} + {g}] = {v(a[2])};")
-            continue
-        if o.op == "fill":
-            arr = arrays[a[0]]
-            lines.append(f"for (long r = 0; r < ROWS_{arr}; r++) {arr}[i * ROWS_{arr} + r] = "
-                         f"{v(a[1])};")
-            continue
-        if o.op == "out":  # an output row: OUT[k * N + i] (float64; bools as 0/1)
-            lines.append(f"OUT[{a[0]} * LD + i] = {v(a[1])};")
-            continue
-        if o.op == "obs":
-            k, x = a
-            lines.append(f"{{ double o = {v(x)}; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; "
-                         f"o = (OBS_LIMIT < o) ? OBS_LIMIT : o; OBS[i * NOBS + {k}] = (float)o; }}")
-            continue
-        if o.op == "check":
-            lines.append(f"if (!({v(a[0])})) {{ code = {a[1]}; {fail} }}")
-            continue
-        out = o.out
-        assert out is not None
-        if o.op == "rows":  # a table row: bounded by the rows of the table buffer
-            lines.append(f"if (!(l{a[1].id} >= 0 && l{a[1].id} < ROWS_{arrays[a[0]]})) "
-                         f"{{ code = OOB; {fail} }}")
-            lines.append(f"const double *r{out.id} = {arrays[a[0]]} + "
-                         f"l{a[1].id} * ROW;")
-            continue
-        if o.op == "row":
-            lines.append(f"double {name(out)} = r{a[0].id}[{a[1]}];")
-            continue
-        if o.op == "load":
-            e = at(a[0], a[1])
-        elif o.op == "arg":
-            e = a[0]
-        elif o.op == "gather":
-            ng += 1
-            g = bounded(a[0], a[1], ng)
-            e = f"{arrays[a[0]]}[i * ROWS_{arrays[a[0]]} + {g}]"
-        elif o.op in _SPELL:
-            e = _SPELL[o.op][0].format(*(v(x) for x in a))
-        elif o.op == "index":
-            # int(u) of Python for 0 <= u < 2^52, clamped to ``last``; anything else
-            # (NaN) takes interval 0 and the NaN propagates to the result.
-            u, last = v(a[0]), v(a[1])
-            e = (f"({u} >= 0.0 && {u} < 4503599627370496.0) ? "
-                 f"(((long){u} > (long){last}) ? (long){last} : (long){u}) : 0")
-        else:  # pragma: no cover
-            raise ValueError(f"no C for op {o.op}")
-        lines.append(f"{ctype[out.kind]} {name(out)} = {e};")
+
+    def body(ops: Sequence[Op]) -> None:
+        nonlocal ng
+        for o in ops:
+            a = o.args
+            if o.op == "cond":  # only the branch taken runs
+                pred, ops_t, vt, ops_f, vf, outs = a
+                lines.append(" ".join(f"double {name(x)};" for x in outs))
+                lines.append(f"if ({v(pred)}) {{")
+                for sub, vals in ((ops_t, vt), (ops_f, vf)):
+                    mark = len(lines)
+                    body(sub)
+                    for x, val in zip(outs, vals, strict=True):
+                        lines.append(f"{name(x)} = {v(val)};")
+                    lines[mark:] = ["  " + ln for ln in lines[mark:]]
+                    lines.append("} else {" if sub is ops_t else "}")
+                continue
+            if o.op == "store":
+                lines.append(f"{at(a[0], a[1])} = {v(a[2])};")
+                continue
+            if o.op == "scatter":
+                ng += 1
+                g = bounded(a[0], a[1], ng)
+                lines.append(f"{arrays[a[0]]}[i * ROWS_{arrays[a[0]]} + {g}] = {v(a[2])};")
+                continue
+            if o.op == "fill":
+                arr = arrays[a[0]]
+                lines.append(f"for (long r = 0; r < ROWS_{arr}; r++) {arr}[i * ROWS_{arr} + r] = "
+                             f"{v(a[1])};")
+                continue
+            if o.op == "out":  # an output row: OUT[k * N + i] (float64; bools as 0/1)
+                lines.append(f"OUT[{a[0]} * LD + i] = {v(a[1])};")
+                continue
+            if o.op == "obs":
+                k, x = a
+                lines.append(f"{{ double o = {v(x)}; o = (-OBS_LIMIT > o) ? -OBS_LIMIT : o; "
+                             f"o = (OBS_LIMIT < o) ? OBS_LIMIT : o; "
+                             f"OBS[i * NOBS + {k}] = (float)o; }}")
+                continue
+            if o.op == "check":
+                lines.append(f"if (!({v(a[0])})) {{ code = {a[1]}; {fail} }}")
+                continue
+            out = o.out
+            assert out is not None
+            if o.op == "rows":  # a table row: bounded by the rows of the table buffer
+                lines.append(f"if (!(l{a[1].id} >= 0 && l{a[1].id} < ROWS_{arrays[a[0]]})) "
+                             f"{{ code = OOB; {fail} }}")
+                lines.append(f"const double *r{out.id} = {arrays[a[0]]} + "
+                             f"l{a[1].id} * ROW;")
+                continue
+            if o.op == "row":
+                lines.append(f"double {name(out)} = r{a[0].id}[{a[1]}];")
+                continue
+            if o.op == "load":
+                e = at(a[0], a[1])
+            elif o.op == "arg":
+                e = a[0]
+            elif o.op == "gather":
+                ng += 1
+                g = bounded(a[0], a[1], ng)
+                e = f"{arrays[a[0]]}[i * ROWS_{arrays[a[0]]} + {g}]"
+            elif o.op in _SPELL:
+                e = _SPELL[o.op][0].format(*(v(x) for x in a))
+            elif o.op == "index":
+                # int(u) of Python for 0 <= u < 2^52, clamped to ``last``; anything else
+                # (NaN) takes interval 0 and the NaN propagates to the result.
+                u, last = v(a[0]), v(a[1])
+                e = (f"({u} >= 0.0 && {u} < 4503599627370496.0) ? "
+                     f"(((long){u} > (long){last}) ? (long){last} : (long){u}) : 0")
+            else:  # pragma: no cover
+                raise ValueError(f"no C for op {o.op}")
+            lines.append(f"{ctype[out.kind]} {name(out)} = {e};")
+    body(ops)
     return lines
 
 
 def _uses(ops: Sequence[Op]) -> dict[int, int]:
     n: dict[int, int] = {}
     for o in ops:
-        for x in o.args:
-            if isinstance(x, Sym):
-                n[x.id] = n.get(x.id, 0) + 1
+        for i in _operands(o):
+            n[i] = n.get(i, 0) + 1
     return n
 
 
@@ -415,6 +481,23 @@ def emit_py(ops: Sequence[Op], arrays: dict[str, str], oob: int) -> list[str]:
     ng = 0
     for o in ops:
         a = o.args
+        if o.op == "cond":  # only the branch taken runs
+            pred, ops_t, vt, ops_f, vf, outs = a
+            cond = v(pred)
+            for i in list(pending):  # what the branches read is computed before them
+                materialise(i)
+            lines.append(f"if {cond}:")
+            for sub, vals in ((ops_t, vt), (ops_f, vf)):
+                inner = emit_py([*sub, *(Op("assign", None, (x, val))
+                                         for x, val in zip(outs, vals, strict=True))],
+                                arrays, oob)
+                lines.extend("    " + ln for ln in inner)
+                if sub is ops_t:
+                    lines.append("else:")
+            continue
+        if o.op == "assign":  # a branch's result
+            lines.append(f"t{a[0].id} = {v(a[1])}")
+            continue
         if o.op in ("store", "scatter", "fill"):
             val = v(a[2] if o.op != "fill" else a[1], True)
             flush_memory()
