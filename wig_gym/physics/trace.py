@@ -64,7 +64,8 @@ def _operator(op: str, swap: bool) -> Any:
 for _names, _op in ((("add", "radd"), "+"), (("sub", "rsub"), "-"), (("mul", "rmul"), "*"),
                     (("truediv", "rtruediv"), "/"), (("and", "rand"), "&"),
                     (("or", "ror"), "|"), (("xor", "rxor"), "^"), (("lt",), "<"),
-                    (("le",), "<="), (("gt",), ">"), (("ge",), ">=")):
+                    (("le",), "<="), (("gt",), ">"), (("ge",), ">="), (("eq",), "=="),
+                    (("ne",), "!=")):
     for _swap, _name in enumerate(_names):
         setattr(Sym, f"__{_name}__", _operator(_op, bool(_swap)))
 
