@@ -353,11 +353,6 @@ class Engine:
         return {k: (v.copy() if isinstance(v, np.ndarray) and v.base is not None else v)
                 for k, v in out.items()}
 
-    def field(self, name: str, col: int | None = None) -> Any:
-        """One state field (a float, or the batch's row, or env ``col``'s value)."""
-        k = self.state_layout.index[name]
-        return self.state.s[k] if col is None else self.state.s[k, col]
-
     def render_view(self, col: int | None, history: Sequence[tuple[float, float]]
                     ) -> dict[str, Any]:
         """The physical quantities a renderer draws (m, deg, s), as the view contract of

@@ -11,7 +11,6 @@ special.
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -259,9 +258,6 @@ class EnvState:
         """``(noise, hist, targets)`` views."""
         return (BufferView(self.noise, cols), BufferView(self.hist, cols),
                 BufferView(self.targets, cols))
-
-    def copy(self) -> EnvState:
-        return copy.deepcopy(self)
 
     def as_dict(self, col: int | None = None) -> dict[str, float]:
         """The scalar fields by name (one env, or env ``col`` of a batch)."""

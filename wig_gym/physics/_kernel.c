@@ -49,6 +49,18 @@ static int get_buffer(PyObject *obj, Py_buffer *view, Py_ssize_t count, int writ
   return 0;
 }
 
+/* The spline table: a C-contiguous float64 buffer of whole rows of ROW coefficients.
+   Returns its number of rows (the view then held), or -1 with the error set. */
+static long get_table(PyObject *obj, Py_buffer *view) {
+  if (get_buffer(obj, view, -1, 0, "d", 8, "TAB") < 0) return -1;
+  if (view->len == 0 || view->len % (ROW * 8)) {
+    PyErr_SetString(PyExc_ValueError, "TAB must hold whole rows");
+    PyBuffer_Release(view);
+    return -1;
+  }
+  return (long)(view->len / (ROW * 8));
+}
+
 /* S-like arrays are (fields, LD) float64 with LD >= n (padded rows): returns LD or -1. */
 static long leading(Py_buffer *b, Py_ssize_t fields, Py_ssize_t n, const char *name) {
   if (b->len == 0 || b->len % (fields * 8) || b->len / (fields * 8) < n) {
@@ -5364,12 +5376,9 @@ static PyObject *py_rk4_rows(PyObject *self, PyObject *args) {
   Py_ssize_t n = 0;
   if (get_buffer(o[0], &b[0], 17, 0, "d", 8, "K") < 0) goto done;
   have[0] = 1;
-  if (get_buffer(o[1], &b[1], -1, 0, "d", 8, "TAB") < 0) goto done;
+  long tab_rows = get_table(o[1], &b[1]);
+  if (tab_rows < 0) goto done;
   have[1] = 1;
-  if (b[1].len == 0 || b[1].len % (ROW * 8)) {
-    PyErr_SetString(PyExc_ValueError, "TAB must hold whole rows");
-    goto done;
-  }
   if (get_buffer(o[2], &b[2], -1, 1, "d", 8, "Y") < 0) goto done;
   have[2] = 1;
   if (b[2].len % (6 * 8)) { PyErr_SetString(PyExc_ValueError, "Y must be (6, N)"); goto done; }
@@ -5383,7 +5392,7 @@ static PyObject *py_rk4_rows(PyObject *self, PyObject *args) {
     long env = -1;
     int code;
     Py_BEGIN_ALLOW_THREADS
-    code = rk4_kernel(b[0].buf, b[1].buf, (long)(b[1].len / (ROW * 8)), b[2].buf, (long)n,
+    code = rk4_kernel(b[0].buf, b[1].buf, tab_rows, b[2].buf, (long)n,
                       b[3].buf, b[4].buf, b[5].buf,
                       b[6].buf, b[7].buf, dt, substeps, &env);
     Py_END_ALLOW_THREADS
@@ -5472,12 +5481,9 @@ static PyObject *py_step_height(PyObject *self, PyObject *args) {
   int have_tab = 0, have_act = 0;
   PyObject *res = NULL;
   if (env_args(&e, o[0], o[1], o + 2, o[7], o[8], HEIGHT_NS, HEIGHT_NP) < 0) goto done;
-  if (get_buffer(o[5], &tab, -1, 0, "d", 8, "TAB") < 0) goto done;
+  long tab_rows = get_table(o[5], &tab);
+  if (tab_rows < 0) goto done;
   have_tab = 1;
-  if (tab.len == 0 || tab.len % (ROW * 8)) {
-    PyErr_SetString(PyExc_ValueError, "TAB must hold whole rows");
-    goto done;
-  }
   if (get_buffer(o[6], &act, HEIGHT_ADIM * e.n, 0, "d", 8, "A") < 0) goto done;
   have_act = 1;
   {
@@ -5485,7 +5491,7 @@ static PyObject *py_step_height(PyObject *self, PyObject *args) {
     int code;
     Py_BEGIN_ALLOW_THREADS
     code = step_height_kernel(e.p.buf, e.s.buf, e.buf[0].buf, e.buf[1].buf, e.buf[2].buf,
-                            tab.buf, (long)(tab.len / (ROW * 8)), act.buf, e.obs.buf,
+                            tab.buf, tab_rows, act.buf, e.obs.buf,
                             (long)e.n, e.ld, e.pn, e.rows[0], e.rows[1], e.rows[2], e.id,
                             (long)e.m, &env);
     Py_END_ALLOW_THREADS
@@ -5619,12 +5625,9 @@ static PyObject *py_step1_height(PyObject *self, PyObject *args) {
     PyErr_SetString(PyExc_ValueError, "step1 takes one env (flat P and S)");
     goto done;
   }
-  if (get_buffer(o[5], &tab, -1, 0, "d", 8, "TAB") < 0) goto done;
+  long tab_rows = get_table(o[5], &tab);
+  if (tab_rows < 0) goto done;
   have_tab = 1;
-  if (tab.len == 0 || tab.len % (ROW * 8)) {
-    PyErr_SetString(PyExc_ValueError, "TAB must hold whole rows");
-    goto done;
-  }
   const double *S = e.s.buf;
   if (S[HEIGHT_K_NOISE_ROW] == (double)(e.rows[0] / 4)) {
     res = Py_BuildValue("(iOOOO)", NEED_NOISE, Py_None, Py_None, Py_None, Py_None);
@@ -5651,7 +5654,7 @@ static PyObject *py_step1_height(PyObject *self, PyObject *args) {
   }
   long env = -1;
   int code = step_height_kernel(e.p.buf, e.s.buf, e.buf[0].buf, e.buf[1].buf, e.buf[2].buf,
-                              tab.buf, (long)(tab.len / (ROW * 8)), a, e.obs.buf, 1, 1,
+                              tab.buf, tab_rows, a, e.obs.buf, 1, 1,
                               1, e.rows[0], e.rows[1], e.rows[2], NULL, 1, &env);
   if (code) {
     res = Py_BuildValue("(ilOOO)", code, env, Py_None, Py_None, Py_None);
@@ -5679,12 +5682,9 @@ static PyObject *py_step_flare(PyObject *self, PyObject *args) {
   int have_tab = 0, have_act = 0;
   PyObject *res = NULL;
   if (env_args(&e, o[0], o[1], o + 2, o[7], o[8], FLARE_NS, FLARE_NP) < 0) goto done;
-  if (get_buffer(o[5], &tab, -1, 0, "d", 8, "TAB") < 0) goto done;
+  long tab_rows = get_table(o[5], &tab);
+  if (tab_rows < 0) goto done;
   have_tab = 1;
-  if (tab.len == 0 || tab.len % (ROW * 8)) {
-    PyErr_SetString(PyExc_ValueError, "TAB must hold whole rows");
-    goto done;
-  }
   if (get_buffer(o[6], &act, FLARE_ADIM * e.n, 0, "d", 8, "A") < 0) goto done;
   have_act = 1;
   {
@@ -5692,7 +5692,7 @@ static PyObject *py_step_flare(PyObject *self, PyObject *args) {
     int code;
     Py_BEGIN_ALLOW_THREADS
     code = step_flare_kernel(e.p.buf, e.s.buf, e.buf[0].buf, e.buf[1].buf, e.buf[2].buf,
-                            tab.buf, (long)(tab.len / (ROW * 8)), act.buf, e.obs.buf,
+                            tab.buf, tab_rows, act.buf, e.obs.buf,
                             (long)e.n, e.ld, e.pn, e.rows[0], e.rows[1], e.rows[2], e.id,
                             (long)e.m, &env);
     Py_END_ALLOW_THREADS
@@ -5826,12 +5826,9 @@ static PyObject *py_step1_flare(PyObject *self, PyObject *args) {
     PyErr_SetString(PyExc_ValueError, "step1 takes one env (flat P and S)");
     goto done;
   }
-  if (get_buffer(o[5], &tab, -1, 0, "d", 8, "TAB") < 0) goto done;
+  long tab_rows = get_table(o[5], &tab);
+  if (tab_rows < 0) goto done;
   have_tab = 1;
-  if (tab.len == 0 || tab.len % (ROW * 8)) {
-    PyErr_SetString(PyExc_ValueError, "TAB must hold whole rows");
-    goto done;
-  }
   const double *S = e.s.buf;
   if (S[FLARE_K_NOISE_ROW] == (double)(e.rows[0] / 4)) {
     res = Py_BuildValue("(iOOOO)", NEED_NOISE, Py_None, Py_None, Py_None, Py_None);
@@ -5858,7 +5855,7 @@ static PyObject *py_step1_flare(PyObject *self, PyObject *args) {
   }
   long env = -1;
   int code = step_flare_kernel(e.p.buf, e.s.buf, e.buf[0].buf, e.buf[1].buf, e.buf[2].buf,
-                              tab.buf, (long)(tab.len / (ROW * 8)), a, e.obs.buf, 1, 1,
+                              tab.buf, tab_rows, a, e.obs.buf, 1, 1,
                               1, e.rows[0], e.rows[1], e.rows[2], NULL, 1, &env);
   if (code) {
     res = Py_BuildValue("(ilOOO)", code, env, Py_None, Py_None, Py_None);
@@ -5886,12 +5883,9 @@ static PyObject *py_step_thrust_altitude(PyObject *self, PyObject *args) {
   int have_tab = 0, have_act = 0;
   PyObject *res = NULL;
   if (env_args(&e, o[0], o[1], o + 2, o[7], o[8], THRUST_ALTITUDE_NS, THRUST_ALTITUDE_NP) < 0) goto done;
-  if (get_buffer(o[5], &tab, -1, 0, "d", 8, "TAB") < 0) goto done;
+  long tab_rows = get_table(o[5], &tab);
+  if (tab_rows < 0) goto done;
   have_tab = 1;
-  if (tab.len == 0 || tab.len % (ROW * 8)) {
-    PyErr_SetString(PyExc_ValueError, "TAB must hold whole rows");
-    goto done;
-  }
   if (get_buffer(o[6], &act, THRUST_ALTITUDE_ADIM * e.n, 0, "d", 8, "A") < 0) goto done;
   have_act = 1;
   {
@@ -5899,7 +5893,7 @@ static PyObject *py_step_thrust_altitude(PyObject *self, PyObject *args) {
     int code;
     Py_BEGIN_ALLOW_THREADS
     code = step_thrust_altitude_kernel(e.p.buf, e.s.buf, e.buf[0].buf, e.buf[1].buf, e.buf[2].buf,
-                            tab.buf, (long)(tab.len / (ROW * 8)), act.buf, e.obs.buf,
+                            tab.buf, tab_rows, act.buf, e.obs.buf,
                             (long)e.n, e.ld, e.pn, e.rows[0], e.rows[1], e.rows[2], e.id,
                             (long)e.m, &env);
     Py_END_ALLOW_THREADS
@@ -6033,12 +6027,9 @@ static PyObject *py_step1_thrust_altitude(PyObject *self, PyObject *args) {
     PyErr_SetString(PyExc_ValueError, "step1 takes one env (flat P and S)");
     goto done;
   }
-  if (get_buffer(o[5], &tab, -1, 0, "d", 8, "TAB") < 0) goto done;
+  long tab_rows = get_table(o[5], &tab);
+  if (tab_rows < 0) goto done;
   have_tab = 1;
-  if (tab.len == 0 || tab.len % (ROW * 8)) {
-    PyErr_SetString(PyExc_ValueError, "TAB must hold whole rows");
-    goto done;
-  }
   const double *S = e.s.buf;
   if (S[THRUST_ALTITUDE_K_NOISE_ROW] == (double)(e.rows[0] / 4)) {
     res = Py_BuildValue("(iOOOO)", NEED_NOISE, Py_None, Py_None, Py_None, Py_None);
@@ -6065,7 +6056,7 @@ static PyObject *py_step1_thrust_altitude(PyObject *self, PyObject *args) {
   }
   long env = -1;
   int code = step_thrust_altitude_kernel(e.p.buf, e.s.buf, e.buf[0].buf, e.buf[1].buf, e.buf[2].buf,
-                              tab.buf, (long)(tab.len / (ROW * 8)), a, e.obs.buf, 1, 1,
+                              tab.buf, tab_rows, a, e.obs.buf, 1, 1,
                               1, e.rows[0], e.rows[1], e.rows[2], NULL, 1, &env);
   if (code) {
     res = Py_BuildValue("(ilOOO)", code, env, Py_None, Py_None, Py_None);
