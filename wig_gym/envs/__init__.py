@@ -6,7 +6,10 @@ Registered on ``import wig_gym`` as ``WIGHeight-v0``, ``WIGFlare-v0`` and
 
 from .constants import (
     ALPHA_MIN_RAD,
+    COST_CLEARANCE_MARGIN_C,
+    COST_STALL_MARGIN_RAD,
     DT_S,
+    END_CAUSES,
     EPISODE_STEPS,
     FLIGHT_PATH_LIMIT_RAD,
     NOSE_AHEAD_OF_CG_OVER_C,
@@ -33,7 +36,10 @@ from .vector import (
 
 __all__ = [
     "ALPHA_MIN_RAD",
+    "COST_CLEARANCE_MARGIN_C",
+    "COST_STALL_MARGIN_RAD",
     "DT_S",
+    "END_CAUSES",
     "ENV_CLASSES",
     "EPISODE_STEPS",
     "FLIGHT_PATH_LIMIT_RAD",

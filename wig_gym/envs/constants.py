@@ -90,3 +90,25 @@ NOISE_BLOCK_STEPS = 64
 
 #: Steps of (time, height) kept for rendering (only when a render mode is set).
 RENDER_HISTORY_STEPS = 300
+
+#: Why an episode ended early: ``info["end_cause"]`` is the index into this tuple
+#: (0 while the episode runs and at the time limit). Where several apply on one step
+#: the first listed wins.
+END_CAUSES: tuple[str, ...] = (
+    "none",
+    "surface_contact",  # lowest point (trailing edge / hull step or bow) on the local surface
+    "stall",  # alpha above alpha_stall
+    "alpha_low",  # alpha below ALPHA_MIN_RAD (a strong up-gust against a nose-down attitude)
+    "overspeed",  # airspeed above SPEED_RANGE_OVER_VREF[1] v_ref
+    "underspeed",  # airspeed below SPEED_RANGE_OVER_VREF[0] v_ref
+    "too_high",  # above the task's height envelope
+    "attitude",  # |flight path|, |pitch| or |pitch rate| beyond its limit
+)
+
+# Safety cost (info["cost"], safety-gymnasium's convention: a non-negative float per step
+# whose episode sum is the episode's cost). Each term is an indicator (0 or 1), so the
+# sum counts the steps spent in each unsafe condition.
+#: Clearance (lowest point above the local surface) below which a step costs 1, chords.
+COST_CLEARANCE_MARGIN_C = 0.1
+#: Angle-of-attack margin below alpha_stall beyond which a step costs 1, rad.
+COST_STALL_MARGIN_RAD = 0.05

@@ -102,6 +102,10 @@ class VehicleConstants:
     wind_c0: float = 0.0
     wind_a: float = 0.0
     wind_hmin: float = 0.05
+    # Scale of the wing's pitch stiffness C_m,alpha about the reference trim curve (the
+    # per-episode randomisation's "cm_alpha"; 1.0 exactly: the tables' values). The trim
+    # curve (C_m = 0 along alpha_t(h), eta_t(h)) is unchanged; only the stiffness is.
+    cma_scale: float = 1.0
 
     @classmethod
     def of(cls, params: VehicleParams, tables: AeroTables) -> VehicleConstants:
@@ -214,7 +218,7 @@ def rhs(B: Backend, K: Any, table: Any, v: Any, gam: Any, th: Any, q: Any, z: An
     # and the path's change; +0.0 in calm air).
     ddl = B.cond(K.wind_on > 0.5, lambda: _angle_rate(B, K, v, sg, cg, z, u_w, vw, dv, dgam,
                                                         dz), lambda: 0.0)
-    c_m = (cma * da + K.cm_de * de_rel + fm
+    c_m = (K.cma_scale * cma * da + K.cm_de * de_rel + fm
            + (cmad * (q - dgam + ddl) + K.cmq * q) / (K.mu * va))
     return dv, dgam, q, K.kq * c_m * qbar, dz, v * cg
 
