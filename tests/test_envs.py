@@ -235,24 +235,44 @@ def test_truncation_only_at_time_limit():
     assert info["t_s"] == 5.0
 
 
+def _costs(i, da2, w_speed=0.05):
+    """The shared penalties as docs/envs.md "Rewards" states them: safety margin
+    0.5 max(0, 1 - clearance/0.2 c) (capped at 1), thrust 0.1 throttle, speed
+    0.05 (dv/0.1)^2 on the airspeed, action change 0.05 da2."""
+    low = i["clearance_m"] / CHORD
+    m = min(max(1.0 - low / 0.2, 0.0), 1.0)
+    dv = (i["airspeed_mps"] - V_REF * V_N) / (V_REF * V_N)
+    return 0.5 * m + 0.1 * i["throttle"] + w_speed * (dv / 0.1) ** 2 + 0.05 * da2
+
+
 def test_height_reward_formula():
     env = make("WIGHeight-v0")
     _, info = env.reset(seed=0, options={"target_height_c": 1.0, "initial_height_c": 1.05})
     a = trim_action(env, info)
-    v_ref_mps = V_REF * V_N
 
     def expected(i, da2):
         e = i["height_error_m"] / CHORD
-        dv = (i["speed_mps"] - v_ref_mps) / v_ref_mps
-        return 1.0 / (1.0 + (e / 0.1) ** 2) - 0.1 * min((dv / 0.05) ** 2, 1.0) - 0.05 * da2
+        return 1.0 / (1.0 + (e / 0.1) ** 2) - _costs(i, da2)
 
     _, r, _, _, i = env.step(a)
     assert r == pytest.approx(expected(i, 0.0), abs=1e-12)
-    assert r == pytest.approx(0.8, abs=1e-3)  # e = 0.05 chords: 1/(1 + 0.25)
+    # e = 0.05 chords: 1/(1 + 0.25), less 0.1 x the trim throttle (about 0.4)
+    assert r == pytest.approx(0.8 - 0.1 * i["throttle"], abs=2e-3)
     b = a + np.array([0.2, -0.4], np.float32)
     _, r, _, _, i = env.step(b)
     da2 = (float(b[0]) - float(a[0])) ** 2 + (float(b[1]) - float(a[1])) ** 2
     assert r == pytest.approx(expected(i, da2 / 8.0), abs=1e-9)
+
+
+def test_height_speed_cost_does_not_saturate():
+    """The speed term keeps growing with the speed error (wig-gym <= 0.2 capped it at 5 %):
+    flying 40 % fast costs 16x what 10 % fast does."""
+    env = make("WIGHeight-v0")
+    task = env.unwrapped.task
+    costs = [task.costs(FLOAT, 1.0, ev, 0.0, 0.0) for ev in (0.0, 0.1, 0.2, 0.4)]
+    assert costs[0] == 0.0
+    assert costs[1] == pytest.approx(0.05) and costs[3] == pytest.approx(16 * costs[1])
+    assert costs[1] < costs[2] < costs[3]
 
 
 def test_flare_and_thrust_reward_formulas():
@@ -263,22 +283,59 @@ def test_flare_and_thrust_reward_formulas():
                                          "initial_control": (0.3, 0.0)})
     a = np.array([-0.4, 0.0], np.float32)
     _, r, term, _, i = env.step(a)
-    assert not term
+    assert not term and not i["captured"]
     e = i["height_error_m"] / CHORD
     sink = -i["vertical_speed_mps"]
     assert e < 0.5 and sink > 0.5  # inside the near-target sink penalty
     excess = min(max(sink - 0.5, 0.0) / 0.5, 1.0)
-    assert r == pytest.approx(1.0 / (1.0 + abs(e) / 0.2) - 0.3 * excess, abs=1e-9)
+    da2 = (-0.4 - (2 * 0.3 - 1)) ** 2 / 8
+    assert r == pytest.approx(1.0 / (1.0 + abs(e) / 0.2) - 0.3 * excess - _costs(i, da2),
+                              abs=1e-9)
 
     env = make("WIGThrustAltitude-v0")
     _, info = env.reset(seed=0, options={"target_height_c": 0.3, "initial_height_c": 0.32})
     a = trim_action(env, info) + np.float32(0.1)
     _, r, _, _, i = env.step(a)
     e = i["height_error_m"] / CHORD
-    assert r == pytest.approx(1.0 / (1.0 + (e / 0.05) ** 2) - 0.05 * 0.1**2 / 4, abs=1e-7)
+    assert r == pytest.approx(1.0 / (1.0 + (e / 0.05) ** 2) - _costs(i, 0.1**2 / 4, 0.0),
+                              abs=1e-7)
 
 
-def test_height_success_only_on_last_step():
+def test_flare_hard_capture_costs_once():
+    """A capture at a sink rate beyond the limit costs 25 per limit of excess (at most 4
+    limits), on the capture step only."""
+    env = make("WIGFlare-v0")
+    _, info = env.reset(seed=0, options={"target_height_c": 0.3,
+                                         "initial_state": (1.05, -0.06, 0.0, 0.0, 0.42 / 30.0,
+                                                           0.0),
+                                         "initial_control": (0.3, 0.0)})
+    a = np.array([-0.4, 0.0], np.float32)
+    prev = a
+    for _ in range(20):
+        _, r, term, _, i = env.step(a)
+        assert not term
+        if i["captured"]:
+            break
+        prev = a
+    assert i["captured"]
+    sink = i["capture_sink_mps"]
+    assert sink > 0.5
+    e = i["height_error_m"] / CHORD
+    excess = min(max(sink - 0.5, 0.0) / 0.5, 1.0)
+    hard = min(max(sink - 0.5, 0.0) / 0.5, 4.0)
+    da2 = float(((a - prev) ** 2).sum()) / 8
+    assert r == pytest.approx(1.0 / (1.0 + abs(e) / 0.2) - 0.3 * excess - 25.0 * hard
+                              - _costs(i, da2), abs=1e-9)
+    _, r2, _, _, i = env.step(a)
+    e = i["height_error_m"] / CHORD
+    sink = -i["vertical_speed_mps"]
+    excess = min(max(sink - 0.5, 0.0) / 0.5, 1.0) if e < 0.5 else 0.0
+    assert r2 == pytest.approx(1.0 / (1.0 + abs(e) / 0.2) - 0.3 * excess - _costs(i, 0.0),
+                               abs=1e-9)
+
+
+def test_height_success_is_a_share_of_the_final_window():
+    # 10 s episode, final window 5 s = 50 steps, 95 % of it (48 steps) in the band.
     env = make("WIGHeight-v0", episode_steps=100, hold_s=5.0)
     _, info = env.reset(seed=0, options={"target_height_c": 1.2, "initial_height_c": 1.2})
     a = trim_action(env, info)
@@ -286,37 +343,64 @@ def test_height_success_only_on_last_step():
         _, _, term, _, info = env.step(a)
         assert not term
         assert info["success"] == (k == 100)
-    assert info["in_band_s"] == pytest.approx(10.0)
+        assert info["window_in_band_s"] == pytest.approx(max(k - 50, 0) / 10.0)
     # Trimmed but 0.3 chords off target: never in the 0.1-chord band, no success.
     _, info = env.reset(seed=0, options={"target_height_c": 1.2, "initial_height_c": 1.5})
     a = trim_action(env, info)
     for _ in range(100):
         _, _, _, _, info = env.step(a)
-    assert info["success"] is False and info["in_band_s"] == 0.0
+    assert info["success"] is False and info["window_in_band_s"] == 0.0
+
+
+@pytest.mark.parametrize("backend", [FLOAT, ARRAY])
+def test_height_success_tolerates_five_percent_outside(backend):
+    from wig_gym.envs import HeightTask
+
+    task = HeightTask(band_c=0.1, band_share=0.95)
+    # 20-step window at the end of a 40-step episode: 19 steps needed.
+    P = type("P", (), {"band_c": 0.1, "window_start": 20.0, "window_need": 19.0})
+
+    def run(n_out):
+        M = FieldView([0.0], Layout(task.memory_fields))
+        succ = False
+        for t in range(1, 41):
+            e = 0.5 if (t <= 20 or t <= 20 + n_out) else 0.0  # outside early in the window
+            e = np.array([e]) if backend is ARRAY else e
+            succ = task.progress(backend, P, M, e, 0.0, float(t), False, t == 40)
+        return bool(np.all(succ))
+
+    assert run(0) and run(1)  # 1 of 20 steps outside: 95 % in band
+    assert not run(2)  # 2 of 20: 90 %
 
 
 @pytest.mark.parametrize("backend", [FLOAT, ARRAY])
 def test_flare_success_bookkeeping(backend):
     task = FlareTask(band_c=0.1, max_capture_sink_mps=0.5)
-    P = type("P", (), task.param_values(None))
+    # A 6-step episode whose final window is its last 4 steps, 3 of them needed in band.
+    P = type("P", (), {"band_c": 0.1, "max_sink_mps": 0.5, "inv_max_sink": 2.0,
+                       "window_start": 2.0, "window_need": 3.0})
 
     def run(errors, sinks):
         names = [f.name for f in task.memory_fields]
-        M = FieldView([0.0] * 3, Layout(task.memory_fields))
+        M = FieldView([0.0] * len(names), Layout(task.memory_fields))
         n = len(errors)
         succ = False
         for t, (e, s) in enumerate(zip(errors, sinks, strict=True), start=1):
             if backend is ARRAY:
                 e, s = np.array([e]), np.array([s])
-            succ = task.progress(backend, P, M, e, -s, t, False, t == n)
-        return bool(np.all(succ)), [float(np.ravel(getattr(M, k))[0]) for k in names]
+            succ = task.progress(backend, P, M, e, -s, float(t), False, t == n)
+        return bool(np.all(succ)), dict(zip(names, (float(np.ravel(getattr(M, k))[0])
+                                                    for k in names), strict=True))
 
     ok, m = run([2.0, 0.5, 0.08, 0.02, -0.05, 0.0], [1.0, 0.9, 0.3, 0.1, 0.0, 0.0])
-    assert ok and m[0] == 1.0 and m[1] == pytest.approx(0.3)
+    assert ok and m["captured"] == 1.0 and m["capture_sink_mps"] == pytest.approx(0.3)
+    assert m["window_in_band_steps"] == 4.0 and m["hard_capture"] == 0.0
     ok, m = run([2.0, 0.5, 0.08, 0.02, -0.05, 0.0], [1.0, 0.9, 0.8, 0.1, 0.0, 0.0])
-    assert not ok and m[1] == pytest.approx(0.8)  # captured too fast
-    ok, m = run([2.0, 0.05, -0.15, 0.0, 0.0], [1.0, 0.3, 0.1, 0.0, 0.0])
-    assert not ok and m[2] == 1.0  # left the band after capture
+    assert not ok and m["capture_sink_mps"] == pytest.approx(0.8)  # captured too fast
+    ok, m = run([2.0, 0.5, 0.05, -0.15, 0.0, 0.0], [1.0, 0.9, 0.3, 0.1, 0.0, 0.0])
+    assert ok and m["window_in_band_steps"] == 3.0  # one of four window steps outside
+    ok, m = run([2.0, 0.5, 0.05, -0.15, 0.2, 0.0], [1.0, 0.9, 0.3, 0.1, 0.0, 0.0])
+    assert not ok and m["window_in_band_steps"] == 2.0  # two outside
     ok, _ = run([2.0, 1.0, 0.5], [1.0, 0.3, 0.1])
     assert not ok  # never captured
 

@@ -8,7 +8,7 @@ themselves are imported lazily, on first ``make``.
 
 from gymnasium.envs.registration import register, registry
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 _ENVS = {
     "WIGHeight-v0": ("WIGHeightEnv", "WIGHeightVectorEnv"),

@@ -56,7 +56,15 @@ LEGACY_0_1: dict[str, Any] = {"turbulence_model": "mil-f-8785c", "wind_speed_mps
 FETCH_M = 10_000.0
 #: The Beaufort force (WMO) of each ``gust_level`` rung; its 10 m wind is the middle of the
 #: force's range (:func:`wig_gym.physics.marine.beaufort_wind`).
-LADDER: dict[str, int] = {"none": 0, "light": 3, "moderate": 4, "severe": 5}
+#: "strong", "near_gale" and "gale" (Beaufort 6-8, wig-gym 0.3) extend it to where the
+#: parity-tuned baselines start to end episodes early (docs/conditions.md); they exist
+#: for the marine model only (MIL-F-8785C names four levels).
+LADDER: dict[str, int] = {"none": 0, "light": 3, "moderate": 4, "severe": 5, "strong": 6,
+                          "near_gale": 7, "gale": 8}
+#: The rungs' names in order (the ``gust_level`` values).
+RUNGS: tuple[str, ...] = tuple(LADDER)
+#: The levels MIL-F-8785C's turbulence model has (``turbulence_model="mil-f-8785c"``).
+MIL_LEVELS: tuple[str, ...] = ("none", "light", "moderate", "severe")
 _WIND = {"wind_speed_mps": "speed_mps", "wind_direction_deg": "direction_deg",
          "wind_model": "model"}
 
@@ -188,5 +196,10 @@ def ladder(level: str) -> Conditions:
 
 
 def episode_conditions(level: str, values: Mapping[str, Any], where: str = "") -> Conditions:
-    """The rung ``level``'s conditions with the keys in ``values`` replacing their parts."""
-    return conditions_from(values, ladder(level), where)
+    """The rung ``level``'s conditions with the keys in ``values`` replacing their parts;
+    ``ValueError`` for a rung above ``"severe"`` with MIL-F-8785C's turbulence model."""
+    cond = conditions_from(values, ladder(level), where)
+    if cond.turbulence_model == "mil-f-8785c" and level not in MIL_LEVELS:
+        raise ValueError(f"{where}gust_level {level!r} is a rung of the marine ladder; with "
+                         f"turbulence_model='mil-f-8785c' it must be one of {MIL_LEVELS}")
+    return cond

@@ -51,6 +51,7 @@ STATE_FIELDS: tuple[Field, ...] = (
     # applied controls
     _f("throttle", "1", "throttle applied over the last step, [0, 1]"),
     _f("elevator", "rad", "elevator applied over the last step"),
+    _f("elevator_trim", "rad", "elevator at reset (the pitch damper's trim)"),
     _f("action0", "1", "last throttle action, [-1, 1] (for the action-change penalty)"),
     _f("action1", "1", "last elevator action, [-1, 1]"),
     # time and command
@@ -86,6 +87,8 @@ STATE_FIELDS: tuple[Field, ...] = (
     _f("stalled", "bool", "alpha above alpha_stall"),
     _f("outside", "bool", "outside the flight envelope"),
     _f("success", "bool", "the episode succeeded (true on its last step only)"),
+    _f("end_cause", "code", "why the last step ended the episode (constants.END_CAUSES)"),
+    _f("cost", "1", "safety cost of the last step (transition.evaluate)"),
     _f("clearance", "chord", "height of the lowest point of the craft"),
     _f("vertical_speed", "chord/s", "dh/dt / c"),
 )

@@ -31,13 +31,13 @@ from wig_gym.physics import VehicleParams, get_model
 from wig_gym.physics import aero as _aero
 from wig_gym.physics import dynamics as _dyn
 from wig_gym.physics.backend import FLOAT, NUMPY, Backend
-from wig_gym.physics.disturbances import GUST_COMPONENTS, GUST_KINDS, LEVELS
+from wig_gym.physics.disturbances import GUST_COMPONENTS, GUST_KINDS
 from wig_gym.physics.gusts import GustEvent
 from wig_gym.physics.validate import check_choice, check_int, check_number, check_range_pair
 from wig_gym.physics.wind import WindProfile
 
 from . import constants as C
-from .conditions import CONDITION_KEYS, Conditions, episode_conditions
+from .conditions import CONDITION_KEYS, RUNGS, Conditions, episode_conditions
 from .state import Field
 
 __all__ = ["ARRAY", "FLOAT", "OPTION_KEYS", "TASKS", "Backend", "EnvSetup", "Episode",
@@ -49,8 +49,10 @@ ARRAY = NUMPY
 
 
 def check_level(name: str, value: object) -> str:
-    """A gust level of :data:`~wig_gym.physics.disturbances.LEVELS`, else ``ValueError``."""
-    return check_choice(name, value, LEVELS)
+    """A rung of :data:`~wig_gym.envs.conditions.RUNGS` (the MIL-F-8785C levels
+    :data:`~wig_gym.physics.disturbances.LEVELS` are its first four), else
+    ``ValueError``."""
+    return check_choice(name, value, RUNGS)
 
 
 #: The tabulated functions of the trim curve: alpha_t, eta_t, D_t.
@@ -459,17 +461,55 @@ class Task:
         """The values of :attr:`param_fields` (after :meth:`configure`)."""
         return {}
 
-    def reward(self, B: Backend, P: Any, e: Any, ev: Any, vs: Any, da2: Any) -> Any:
+    # -- the reward's shared terms (documented in docs/envs.md, "Rewards") -----------
+    #: Below ``MARGIN_C`` chords of clearance (lowest point above the local surface) the
+    #: safety-margin penalty rises linearly to ``W_MARGIN`` at contact: second in rank
+    #: after tracking (a full step of margin lost costs half a step of perfect tracking).
+    MARGIN_C = 0.2
+    W_MARGIN = 0.5
+    #: Energy: ``W_THRUST * throttle`` per step (thrust over its maximum). Third in rank:
+    #: the trim throttle at h/c = 1 and v_ref costs about 0.04 per step.
+    W_THRUST = 0.1
+    #: Speed: ``W_SPEED * (ev / SPEED_SCALE)^2`` per step for the relative airspeed error
+    #: ``ev``, not saturating, so cruise speed is not a free choice: 0.05 at 10 % fast,
+    #: 0.8 at 40 % fast (more than the whole tracking reward).
+    SPEED_SCALE = 0.1
+    W_SPEED = 0.05
+    #: Weight of the action-change penalty (``da2``: the squared action change, each
+    #: component over its range).
+    W_ACTION = 0.05
+
+    def costs(self, B: Backend, low: Any, ev: Any, thr: Any, da2: Any) -> Any:
+        """The reward's shared penalties (generic): safety margin (clearance ``low``,
+        chords), energy (throttle ``thr``), speed (relative airspeed error ``ev``) and
+        action change ``da2``."""
+        m = B.minimum(B.maximum(1.0 - low * (1.0 / self.MARGIN_C), 0.0), 1.0)
+        y = ev * (1.0 / self.SPEED_SCALE)
+        return (self.W_MARGIN * m + self.W_THRUST * thr + self.W_SPEED * (y * y)
+                + self.W_ACTION * da2)
+
+    def reward(self, B: Backend, P: Any, M: Any, e: Any, ev: Any, vs: Any, da2: Any,
+               thr: Any, low: Any) -> Any:
         """The reward of a non-terminal step (generic): height error ``e`` (chords),
-        speed error ``ev`` (relative), vertical speed ``vs`` (m/s), action change
-        ``da2``; ``P`` the env's parameters."""
+        relative airspeed error ``ev``, vertical speed ``vs`` (m/s), action change ``da2``,
+        throttle ``thr``, clearance ``low`` (chords); ``P`` the env's parameters, ``M``
+        the task memory after :meth:`progress` of this step."""
         raise NotImplementedError
 
     def progress(self, B: Backend, P: Any, M: Any, e: Any, vs: Any, t: Any, term: Any,
                  trunc: Any) -> Any:
         """Update the memory ``M`` (named fields) after a step at step index ``t`` and
-        return whether the episode succeeded (generic)."""
+        return whether the episode succeeded (generic). Runs before :meth:`reward`."""
         raise NotImplementedError
+
+    @staticmethod
+    def window_count(B: Backend, P: Any, M: Any, e: Any, t: Any) -> Any:
+        """Count the steps of the final window (step index above ``P.window_start``)
+        with ``|e| <= P.band_c`` in ``M.window_in_band_steps``; returns the count."""
+        inwin = (t > P.window_start) & (B.abs(e) <= P.band_c)
+        n = B.where(inwin, M.window_in_band_steps + 1.0, M.window_in_band_steps)
+        M.window_in_band_steps = n
+        return n
 
     def memory_info(self, M: Any) -> dict[str, Any]:
         """Task-specific info entries from the memory ``M`` (generic)."""
@@ -485,34 +525,34 @@ class HeightTask(Task):
     default_gust_level = "moderate"
     #: Height error (chords) at which the tracking reward has fallen to 1/2.
     HEIGHT_SCALE_C = 0.1
-    #: Relative speed error at which the speed penalty saturates (weight W_SPEED).
-    SPEED_SCALE = 0.05
-    W_SPEED = 0.1
-    #: Weight of the action-change penalty ``(da_throttle^2 + da_elevator^2) / 8``.
-    W_ACTION = 0.05
 
     def __init__(self, target_range_c: tuple[float, float] = (0.6, 1.8),
                  initial_offset_c: float = 0.15, band_c: float = 0.1,
-                 hold_s: float = 20.0) -> None:
+                 hold_s: float = 20.0, band_share: float = 0.95) -> None:
         self.target_range_c = check_range_pair("target_range_c", target_range_c, 0.1, 3.0)
         self.initial_offset_c = check_number("initial_offset_c", initial_offset_c, 0.0, 0.5)
         self.band_c = check_number("band_c", band_c, 0.005, 1.0)
         self.hold_s = check_number("hold_s", hold_s, 0.0, 1e5)
+        self.band_share = check_number("band_share", band_share, 0.0, 1.0)
 
     def configure(self, ph: EnvSetup) -> None:
-        """Set ``hold_steps`` (``hold_s`` in steps, at most the episode length) and check
-        the trims at the lowest and highest start heights (``target_range_c`` widened by
-        ``initial_offset_c``, floored at 0.05 chords); ValueError if one fails."""
+        """Set the final window (``hold_s`` in steps, at most the episode length) and the
+        steps of it needed in the band, and check the trims at the lowest and highest
+        start heights (``target_range_c`` widened by ``initial_offset_c``, floored at 0.05
+        chords); ValueError if one fails."""
         # Capped at the episode: a shortened episode keeps a reachable success.
         self.hold_steps = min(round(self.hold_s / ph.dt_s), ph.episode_steps)
+        self.window_start = ph.episode_steps - self.hold_steps
+        self.window_need = _need(self.band_share, self.hold_steps)
         lo, hi = self.target_range_c
         for h in (max(lo - self.initial_offset_c, 0.05), hi + self.initial_offset_c):
             ph.check_start(h)
 
     def settings(self) -> dict[str, Any]:
-        """``target_range_c``, ``initial_offset_c``, ``band_c`` and ``hold_s``."""
+        """``target_range_c``, ``initial_offset_c``, ``band_c``, ``hold_s`` and
+        ``band_share``."""
         return {"target_range_c": self.target_range_c, "initial_offset_c": self.initial_offset_c,
-                "band_c": self.band_c, "hold_s": self.hold_s}
+                "band_c": self.band_c, "hold_s": self.hold_s, "band_share": self.band_share}
 
     n_uniform = 2
 
@@ -526,33 +566,33 @@ class HeightTask(Task):
         h0 = B.maximum(target + (2.0 * u1 - 1.0) * self.initial_offset_c, 0.05)
         return h0, (target,), 0.0 * u0
 
-    memory_fields = (Field("in_band_steps", "steps", "consecutive steps within the band"),)
+    memory_fields = (Field("window_in_band_steps", "steps",
+                           "steps of the final window within the band so far"),)
     param_fields = (Field("band_c", "chord", "success band"),
-                    Field("hold_steps", "steps", "steps in the band for success"))
+                    Field("window_start", "steps", "the final window starts after this step"),
+                    Field("window_need", "steps", "steps of the final window needed in band"))
 
     def param_values(self, ph: EnvSetup) -> dict[str, float]:
-        """``band_c`` (chords) and ``hold_steps``."""
-        return {"band_c": self.band_c, "hold_steps": float(self.hold_steps)}
+        """``band_c`` (chords), ``window_start`` and ``window_need`` (steps)."""
+        return {"band_c": self.band_c, "window_start": float(self.window_start),
+                "window_need": float(self.window_need)}
 
-    def reward(self, B, P, e, ev, vs, da2):
-        """``1 / (1 + (e / 0.1)^2) - 0.1 min((ev / 0.05)^2, 1) - 0.05 da2``: tracking
-        (:attr:`HEIGHT_SCALE_C`) minus the saturating speed penalty (:attr:`SPEED_SCALE`,
-        :attr:`W_SPEED`) and the action-change penalty (:attr:`W_ACTION`)."""
+    def reward(self, B, P, M, e, ev, vs, da2, thr, low):
+        """``1 / (1 + (e / 0.1)^2)`` (tracking, :attr:`HEIGHT_SCALE_C`) minus the shared
+        penalties of :meth:`Task.costs` (safety margin, thrust, speed, action change)."""
         x = e * (1.0 / self.HEIGHT_SCALE_C)
-        y = ev * (1.0 / self.SPEED_SCALE)
-        return 1.0 / (1.0 + x * x) - self.W_SPEED * B.minimum(y * y, 1.0) - self.W_ACTION * da2
+        return 1.0 / (1.0 + x * x) - self.costs(B, low, ev, thr, da2)
 
     def progress(self, B, P, M, e, vs, t, term, trunc):
-        """Count the consecutive steps with ``|e| <= band_c`` (reset to 0 outside it);
-        success at the time limit, not terminated, after at least ``hold_steps``."""
-        n = B.where(B.abs(e) <= P.band_c, M.in_band_steps + 1.0, 0.0)
-        M.in_band_steps = n
-        return trunc & B.logical_not(term) & (n >= P.hold_steps)
+        """Count the final window's steps within ``band_c``; success at the time limit,
+        not terminated, with at least ``band_share`` of the window in the band."""
+        n = self.window_count(B, P, M, e, t)
+        return trunc & B.logical_not(term) & (n >= P.window_need)
 
     def memory_info(self, M):
-        """``in_band_s``: the time (s) the height has been within the band without a
-        break."""
-        return {"in_band_s": M.in_band_steps * C.DT_S}
+        """``window_in_band_s``: the time (s) of the final window spent within the band so
+        far."""
+        return {"window_in_band_s": M.window_in_band_steps * C.DT_S}
 
 
 class FlareTask(Task):
@@ -567,15 +607,21 @@ class FlareTask(Task):
     #: Height error (chords) at which the tracking reward ``1/(1 + |e|/s)`` is 1/2.
     HEIGHT_SCALE_C = 0.2
     #: Below ``NEAR_C`` chords above the target, sink beyond the capture limit is
-    #: penalised (weight W_SINK, saturating at twice the limit).
+    #: penalised each step (weight W_SINK, saturating at twice the limit).
     NEAR_C = 0.5
     W_SINK = 0.3
-    W_ACTION = 0.05
+    #: A hard capture costs ``W_HARD`` per capture limit of excess sink (at most
+    #: ``HARD_CAP`` limits) once, on the capture step: a capture at twice the limit
+    #: costs 25, as much as 25 steps of perfect tracking, so diving to arrive early
+    #: (which the tracking term pays for) does not pay.
+    W_HARD = 25.0
+    HARD_CAP = 4.0
 
     def __init__(self, start_height_range_c: tuple[float, float] = (3.0, 5.0),
                  target_range_c: tuple[float, float] = (0.2, 0.4),
                  descent_deg_range: tuple[float, float] = (2.5, 3.5), band_c: float = 0.1,
-                 max_capture_sink_mps: float = 0.5) -> None:
+                 max_capture_sink_mps: float = 0.5, hold_s: float = 20.0,
+                 band_share: float = 0.95) -> None:
         self.start_height_range_c = check_range_pair("start_height_range_c",
                                                      start_height_range_c, 1.0, 6.0)
         self.target_range_c = check_range_pair("target_range_c", target_range_c, 0.1, 1.0)
@@ -584,24 +630,31 @@ class FlareTask(Task):
         self.band_c = check_number("band_c", band_c, 0.02, 0.5)
         self.max_capture_sink_mps = check_number("max_capture_sink_mps", max_capture_sink_mps,
                                                  0.01, 10.0)
+        self.hold_s = check_number("hold_s", hold_s, 0.0, 1e5)
+        self.band_share = check_number("band_share", band_share, 0.0, 1.0)
         if self.start_height_range_c[0] <= self.target_range_c[1] + self.band_c:
             raise ValueError("start_height_range_c must start above target_range_c + band_c, "
                              f"got {start_height_range_c!r} and {target_range_c!r}")
 
     def configure(self, ph: EnvSetup) -> None:
-        """Check the trims at the four corners of ``start_height_range_c`` x
-        ``descent_deg_range`` (descending); ValueError if one fails."""
+        """Set the final window (``hold_s``, at most the episode) and check the trims at
+        the four corners of ``start_height_range_c`` x ``descent_deg_range``
+        (descending); ValueError if one fails."""
+        self.hold_steps = min(round(self.hold_s / ph.dt_s), ph.episode_steps)
+        self.window_start = ph.episode_steps - self.hold_steps
+        self.window_need = _need(self.band_share, self.hold_steps)
         for h in self.start_height_range_c:
             for d in self.descent_deg_range:
                 ph.check_start(h, -math.radians(d))
 
     def settings(self) -> dict[str, Any]:
-        """``start_height_range_c``, ``target_range_c``, ``descent_deg_range``, ``band_c``
-        and ``max_capture_sink_mps``."""
+        """``start_height_range_c``, ``target_range_c``, ``descent_deg_range``, ``band_c``,
+        ``max_capture_sink_mps``, ``hold_s`` and ``band_share``."""
         return {"start_height_range_c": self.start_height_range_c,
                 "target_range_c": self.target_range_c,
                 "descent_deg_range": self.descent_deg_range, "band_c": self.band_c,
-                "max_capture_sink_mps": self.max_capture_sink_mps}
+                "max_capture_sink_mps": self.max_capture_sink_mps, "hold_s": self.hold_s,
+                "band_share": self.band_share}
 
     n_uniform = 3
 
@@ -620,45 +673,58 @@ class FlareTask(Task):
 
     memory_fields = (Field("captured", "bool", "the height was captured (within the band)"),
                      Field("capture_sink_mps", "m/s", "sink rate at capture"),
-                     Field("left_band", "bool", "left the band after capture"))
+                     Field("hard_capture", "1", "excess sink over the limit, in limits, on "
+                           "the capture step (0 on every other step)"),
+                     Field("window_in_band_steps", "steps",
+                           "steps of the final window within the band so far"))
     param_fields = (Field("band_c", "chord", "capture band"),
                     Field("max_sink_mps", "m/s", "largest sink rate at capture"),
-                    Field("inv_max_sink", "s/m", "1 / max_sink_mps"))
+                    Field("inv_max_sink", "s/m", "1 / max_sink_mps"),
+                    Field("window_start", "steps", "the final window starts after this step"),
+                    Field("window_need", "steps", "steps of the final window needed in band"))
 
     def param_values(self, ph: EnvSetup) -> dict[str, float]:
-        """``band_c`` (chords), ``max_sink_mps`` (``max_capture_sink_mps``, m/s) and its
-        inverse ``inv_max_sink`` (s/m)."""
+        """``band_c`` (chords), ``max_sink_mps`` (``max_capture_sink_mps``, m/s), its
+        inverse ``inv_max_sink`` (s/m), ``window_start`` and ``window_need`` (steps)."""
         return {"band_c": self.band_c, "max_sink_mps": self.max_capture_sink_mps,
-                "inv_max_sink": 1.0 / self.max_capture_sink_mps}
+                "inv_max_sink": 1.0 / self.max_capture_sink_mps,
+                "window_start": float(self.window_start),
+                "window_need": float(self.window_need)}
 
-    def reward(self, B, P, e, ev, vs, da2):
-        """``1 / (1 + |e| / 0.2) - 0.3 s - 0.05 da2``: tracking (:attr:`HEIGHT_SCALE_C`)
-        minus the sink penalty (:attr:`W_SINK`) and the action-change penalty
-        (:attr:`W_ACTION`). ``s = min(max(-vs - max_sink_mps, 0) / max_sink_mps, 1)``
-        while ``e < NEAR_C`` (0.5 chords), else 0; the speed error is not rewarded."""
+    def reward(self, B, P, M, e, ev, vs, da2, thr, low):
+        """``1 / (1 + |e| / 0.2) - 0.3 s - 25 hard`` minus the shared penalties of
+        :meth:`Task.costs`: tracking (:attr:`HEIGHT_SCALE_C`), the sink penalty
+        ``s = min(max(-vs - max_sink_mps, 0) / max_sink_mps, 1)`` while ``e < NEAR_C``
+        (0.5 chords), else 0 (:attr:`W_SINK`), and the hard-capture cost on the capture
+        step (:attr:`W_HARD`, ``hard`` the excess sink in limits, at most
+        :attr:`HARD_CAP`)."""
         excess = B.minimum(B.maximum(-vs - P.max_sink_mps, 0.0) * P.inv_max_sink, 1.0)
         return (1.0 / (1.0 + B.abs(e) * (1.0 / self.HEIGHT_SCALE_C))
-                - self.W_SINK * B.where(e < self.NEAR_C, excess, 0.0) - self.W_ACTION * da2)
+                - self.W_SINK * B.where(e < self.NEAR_C, excess, 0.0)
+                - self.W_HARD * M.hard_capture - self.costs(B, low, ev, thr, da2))
 
     def progress(self, B, P, M, e, vs, t, term, trunc):
-        """Mark the capture (first step with ``|e| <= band_c``) and record its sink rate
-        ``-vs`` (m/s), then whether the height left the band afterwards; success at the
-        time limit, not terminated, when captured at a sink of at most ``max_sink_mps``
-        and never out of the band since."""
+        """Mark the capture (first step with ``|e| <= band_c``), record its sink rate
+        ``-vs`` (m/s) and its excess over the limit (``hard_capture``, that step only),
+        and count the final window's steps in the band; success at the time limit, not
+        terminated, when captured at a sink of at most ``max_sink_mps`` with at least
+        ``band_share`` of the final window in the band."""
         in_band = B.abs(e) <= P.band_c
         newly = (M.captured < 0.5) & in_band
         sink = B.where(newly, -vs, M.capture_sink_mps)
         captured = B.where(newly, 1.0, M.captured)
-        left = B.where((captured > 0.5) & B.logical_not(in_band), 1.0, M.left_band)
-        M.captured, M.capture_sink_mps, M.left_band = captured, sink, left
+        hard = B.minimum(B.maximum(-vs - P.max_sink_mps, 0.0) * P.inv_max_sink, self.HARD_CAP)
+        M.hard_capture = B.where(newly, hard, 0.0)
+        M.captured, M.capture_sink_mps = captured, sink
+        n = self.window_count(B, P, M, e, t)
         return (trunc & B.logical_not(term) & (captured > 0.5) & (sink <= P.max_sink_mps)
-                & (left < 0.5))
+                & (n >= P.window_need))
 
     def memory_info(self, M):
         """``captured`` (bool), ``capture_sink_mps`` (sink rate at capture, m/s; 0 before
-        it) and ``left_band`` (bool)."""
+        it) and ``window_in_band_s`` (time of the final window in the band so far, s)."""
         return {"captured": M.captured > 0.5, "capture_sink_mps": M.capture_sink_mps,
-                "left_band": M.left_band > 0.5}
+                "window_in_band_s": M.window_in_band_steps * C.DT_S}
 
 
 class ThrustAltitudeTask(Task):
@@ -673,17 +739,22 @@ class ThrustAltitudeTask(Task):
     default_gust_level = "none"
     #: Height error (chords) at which the tracking reward has fallen to 1/2.
     HEIGHT_SCALE_C = 0.05
+    #: No speed cost: the throttle is the height control, the speed follows.
+    W_SPEED = 0.0
     #: Weight of the throttle-change penalty ``da_throttle^2 / 4``.
     W_ACTION = 0.05
 
     def __init__(self, target_range_c: tuple[float, float] = (0.15, 0.45),
                  step_range_c: tuple[float, float] = (0.05, 0.2), segment_s: float = 15.0,
-                 band_c: float = 0.05, settle_window_s: float = 5.0) -> None:
+                 band_c: float = 0.05, settle_window_s: float = 5.0, band_share: float = 0.95,
+                 pitch_damper_s: float = 0.0) -> None:
         self.target_range_c = check_range_pair("target_range_c", target_range_c, 0.05, 1.0)
         self.step_range_c = check_range_pair("step_range_c", step_range_c, 0.0, 0.95)
         self.segment_s = check_number("segment_s", segment_s, 0.1, 1e5)
         self.band_c = check_number("band_c", band_c, 0.005, 0.5)
         self.settle_window_s = check_number("settle_window_s", settle_window_s, 0.0, 1e5)
+        self.band_share = check_number("band_share", band_share, 0.0, 1.0)
+        self.pitch_damper_s = check_number("pitch_damper_s", pitch_damper_s, 0.0, 5.0)
         if self.settle_window_s > self.segment_s:
             raise ValueError(f"settle_window_s must be in [0, segment_s = {self.segment_s:g}], "
                              f"got {settle_window_s!r}")
@@ -691,22 +762,28 @@ class ThrustAltitudeTask(Task):
     def configure(self, ph: EnvSetup) -> None:
         """Derive the command schedule from the episode: ``segment_steps`` (``segment_s``
         in steps, at least 1), ``n_segments`` (enough to cover the episode),
-        ``window_steps`` (``settle_window_s`` in steps) and ``n_uniform``
+        ``window_steps`` (``settle_window_s`` in steps), the settle steps the episode
+        holds and how many of them success needs (``band_share``), and ``n_uniform``
         (``1 + 2 n_segments``); check the trims at both ends of ``target_range_c``
         (ValueError)."""
         self.segment_steps = max(round(self.segment_s / ph.dt_s), 1)
         self.n_segments = -(-ph.episode_steps // self.segment_steps)
         self.window_steps = round(self.settle_window_s / ph.dt_s)
+        t = np.arange(1, ph.episode_steps + 1)
+        end = (np.minimum(t // self.segment_steps, self.n_segments - 1) + 1) * self.segment_steps
+        self.settle_steps = int(np.count_nonzero(t >= end - self.window_steps))
+        self.settle_need = _need(self.band_share, self.settle_steps)
         self.n_uniform = 1 + 2 * self.n_segments
         for h in self.target_range_c:
             ph.check_start(h)
 
     def settings(self) -> dict[str, Any]:
-        """``target_range_c``, ``step_range_c``, ``segment_s``, ``band_c`` and
-        ``settle_window_s``."""
+        """``target_range_c``, ``step_range_c``, ``segment_s``, ``band_c``,
+        ``settle_window_s``, ``band_share`` and ``pitch_damper_s``."""
         return {"target_range_c": self.target_range_c, "step_range_c": self.step_range_c,
                 "segment_s": self.segment_s, "band_c": self.band_c,
-                "settle_window_s": self.settle_window_s}
+                "settle_window_s": self.settle_window_s, "band_share": self.band_share,
+                "pitch_damper_s": self.pitch_damper_s}
 
     def from_uniform(self, B: Backend, u: Sequence[Any]):
         """Start height uniform in ``target_range_c`` (``u[0]``); each segment's target
@@ -729,35 +806,46 @@ class ThrustAltitudeTask(Task):
             targets.append(h)
         return h0, tuple(targets), 0.0 * u[0]
 
-    memory_fields = (Field("missed_settle", "bool",
-                           "the height was outside the band in a settle window"),)
+    memory_fields = (Field("settle_in_band_steps", "steps",
+                           "settle-window steps within the band so far"),)
     param_fields = (Field("band_c", "chord", "settle band"),
-                    Field("window_steps", "steps", "settle window at the end of each segment"))
+                    Field("window_steps", "steps", "settle window at the end of each segment"),
+                    Field("settle_need", "steps", "settle-window steps needed in the band"),
+                    Field("damper_kq", "rad per rad/s", "pitch damper gain (0: elevator fixed)"))
 
     def param_values(self, ph: EnvSetup) -> dict[str, float]:
-        """``band_c`` (chords) and ``window_steps``."""
-        return {"band_c": self.band_c, "window_steps": float(self.window_steps)}
+        """``band_c`` (chords), ``window_steps``, ``settle_need`` (steps) and
+        ``damper_kq`` (``pitch_damper_s``: elevator per pitch rate, rad per rad/s)."""
+        return {"band_c": self.band_c, "window_steps": float(self.window_steps),
+                "settle_need": float(self.settle_need), "damper_kq": self.pitch_damper_s}
 
-    def reward(self, B, P, e, ev, vs, da2):
-        """``1 / (1 + (e / 0.05)^2) - 0.05 da2``: tracking (:attr:`HEIGHT_SCALE_C`) minus
-        the throttle-change penalty (:attr:`W_ACTION`); no speed or sink terms."""
+    def reward(self, B, P, M, e, ev, vs, da2, thr, low):
+        """``1 / (1 + (e / 0.05)^2)`` (tracking, :attr:`HEIGHT_SCALE_C`) minus the shared
+        penalties of :meth:`Task.costs` (safety margin, thrust, throttle change; no speed
+        cost, :attr:`W_SPEED` = 0)."""
         x = e * (1.0 / self.HEIGHT_SCALE_C)
-        return 1.0 / (1.0 + x * x) - self.W_ACTION * da2
+        return 1.0 / (1.0 + x * x) - self.costs(B, low, ev, thr, da2)
 
     def progress(self, B, P, M, e, vs, t, term, trunc):
-        """Latch ``missed_settle`` when ``|e| > band_c`` in the last ``window_steps`` of
-        a command segment (segment ``k`` ends at step ``(k + 1) segment_steps``); success
-        at the time limit, not terminated, with no settle window missed."""
+        """Count the steps with ``|e| <= band_c`` in the last ``window_steps`` of each
+        command segment (segment ``k`` ends at step ``(k + 1) segment_steps``); success
+        at the time limit, not terminated, with at least ``band_share`` of the episode's
+        settle steps in the band."""
         end = (B.minimum(B.floordiv(t, P.seg_steps), P.last_seg) + 1.0) * P.seg_steps
-        bad = (t >= end - P.window_steps) & (B.abs(e) > P.band_c)
-        missed = B.where(bad, 1.0, M.missed_settle)
-        M.missed_settle = missed
-        return trunc & B.logical_not(term) & (missed < 0.5)
+        good = (t >= end - P.window_steps) & (B.abs(e) <= P.band_c)
+        n = B.where(good, M.settle_in_band_steps + 1.0, M.settle_in_band_steps)
+        M.settle_in_band_steps = n
+        return trunc & B.logical_not(term) & (n >= P.settle_need)
 
     def memory_info(self, M):
-        """``missed_settle`` (bool): the height was outside the band in a settle
-        window."""
-        return {"missed_settle": M.missed_settle > 0.5}
+        """``settle_in_band_s``: the settle-window time (s) spent within the band so far."""
+        return {"settle_in_band_s": M.settle_in_band_steps * C.DT_S}
+
+
+def _need(share: float, steps: int) -> int:
+    """Steps of ``steps`` needed for a share ``share`` (rounded up; exact shares such as
+    0.95 of 200 steps need 190, not 191)."""
+    return min(math.ceil(share * steps - 1e-9), steps)
 
 
 TASKS: dict[str, type[Task]] = {t.env_id: t for t in (HeightTask, FlareTask, ThrustAltitudeTask)}

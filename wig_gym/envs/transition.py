@@ -77,24 +77,40 @@ def evaluate(B: Backend, P: Any, S: Any, task: Task, da2: Any, stepping: bool
     vs = v * B.sin(gam) * P.vs_c
     contact = low <= 0.0
     stalled = alpha > P.a_stall
-    outside = ((h > P.h_max) | (va < P.v_lo) | (va > P.v_hi)
-               | (B.abs(gam) > C.FLIGHT_PATH_LIMIT_RAD) | (B.abs(th) > C.PITCH_LIMIT_RAD)
-               | (B.abs(q_s) > C.PITCH_RATE_LIMIT_RAD_S) | (alpha < C.ALPHA_MIN_RAD))
+    alpha_low = alpha < C.ALPHA_MIN_RAD
+    over = va > P.v_hi
+    under = va < P.v_lo
+    high = h > P.h_max
+    attitude = ((B.abs(gam) > C.FLIGHT_PATH_LIMIT_RAD) | (B.abs(th) > C.PITCH_LIMIT_RAD)
+                | (B.abs(q_s) > C.PITCH_RATE_LIMIT_RAD_S))
+    outside = high | under | over | attitude | alpha_low
     if stepping:
         t = S.t
         term = contact | stalled | outside
         trunc = t >= P.episode_steps
-        r = B.where(term, C.TERMINAL_REWARD, task.reward(B, P, e, ev, vs * P.chord, da2))
+        # The task memory first: a reward term may read this step's memory.
         success = task.progress(B, P, S, e, vs * P.chord, t, term, trunc)
+        r = B.where(term, C.TERMINAL_REWARD,
+                    task.reward(B, P, S, e, ev, vs * P.chord, da2, S.throttle, low))
+        # The first cause listed in constants.END_CAUSES wins.
+        cause = B.where(contact, 1.0, B.where(stalled, 2.0, B.where(alpha_low, 3.0, B.where(
+            over, 4.0, B.where(under, 5.0, B.where(high, 6.0, B.where(attitude, 7.0, 0.0)))))))
         S.reward = r
         S.terminated = term
         S.truncated = trunc
         S.success = success
+        S.end_cause = B.where(term, cause, 0.0)
+        # Safety cost (safety-gymnasium's convention): one per unsafe condition.
+        S.cost = (B.where(low < C.COST_CLEARANCE_MARGIN_C, 1.0, 0.0)
+                  + B.where(alpha > P.a_stall - C.COST_STALL_MARGIN_RAD, 1.0, 0.0)
+                  + B.where(outside, 1.0, 0.0))
     else:
         S.reward = 0.0
         S.terminated = False
         S.truncated = False
         S.success = False
+        S.end_cause = 0.0
+        S.cost = 0.0
     S.contact = contact
     S.stalled = stalled
     S.outside = outside
@@ -125,7 +141,12 @@ def step(B: Backend, P: Any, S: Any, buffers: tuple[Any, Any, Any], task: Task, 
         de = a1 * P.elevator_limit
     else:
         da2 = d0 * d0 * 0.25
-        de = S.elevator
+        # The opt-in pitch damper (damper_kq > 0): the elevator about its trim against the
+        # pitch rate, de = de_trim + k_q q (positive elevator: nose down); else it stays.
+        lim = P.elevator_limit
+        de = B.where(P.damper_kq > 0.0,
+                     B.minimum(B.maximum(S.elevator_trim + P.damper_kq * (S.q * P.inv_tn),
+                                         -lim), lim), S.elevator)
     y = (S.v, S.gamma, S.theta, S.q, S.z, S.x)
     _dyn.check_state(B, check, y)
     y = _dyn.rk4(B, P, table, y, thr, de, S.alpha_gust_wing, S.alpha_gust_tail, S.u_gust,
@@ -159,7 +180,7 @@ def step(B: Backend, P: Any, S: Any, buffers: tuple[Any, Any, Any], task: Task, 
     S.action0 = a0
     if task.action_dim == 2:
         S.action1 = a1
-        S.elevator = de
+    S.elevator = de
     S.throttle = thr
     S.v, S.gamma, S.theta, S.q, S.z, S.x = y
     S.t = t
@@ -192,6 +213,7 @@ def initial(B: Backend, P: Any, S: Any, buffers: tuple[Any, Any, Any], task: Tas
         B, P, y[5], 0.0, y[0], y[1], 0.5 * P.dt_tau)
     S.throttle = thr
     S.elevator = de
+    S.elevator_trim = de
     S.action0 = 2.0 * thr - 1.0
     S.action1 = de / P.elevator_limit
     S.t = 0.0
@@ -248,6 +270,8 @@ def info(B: Backend, P: Any, S: Any, task: Task) -> dict[str, Any]:
         "stalled": S.stalled > 0.5,
         "envelope_exceeded": S.outside > 0.5,
         "success": S.success > 0.5,
+        "cost": S.cost,
+        "end_cause": S.end_cause,
     }
     out.update(task.memory_info(S))
     return out
