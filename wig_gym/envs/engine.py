@@ -12,9 +12,12 @@ batch), and makes the info and the render view from the state. The adapters
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
+import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from typing import Any
 
@@ -25,9 +28,10 @@ from wig_gym.physics import dynamics as _dyn
 from wig_gym.physics import marine as _marine
 from wig_gym.physics import surface as _surface
 from wig_gym.physics.backend import NUMPY
-from wig_gym.physics.dynamics import Checks
+from wig_gym.physics.dynamics import Checks, VehicleConstants
 from wig_gym.physics.gusts import GustEvent, GustParameters, gust_parameters, tail_lag
 from wig_gym.physics.turbulence import span_m, turbulence_coefficients
+from wig_gym.physics.validate import check_number
 from wig_gym.physics.wind import WindProfile
 
 from . import constants as C
@@ -55,18 +59,124 @@ def episode_values(params: VehicleParams, level: str, gust: GustEvent | None,
     cond = cond or Conditions(turbulence_model="mil-f-8785c")
     marine = cond.turbulence_model == "marine"
     c = turbulence_coefficients(params, "none" if marine else level, C.DT_S)
-    g = gust_parameters(gust, params)
     out = dict(zip(c.names(), c.values(), strict=True))
     table = None
     if marine and cond.u10_mps > 0.0:
         table = _marine.marine_coefficient_table(
             cond.u10_mps, params.chord, span_m(params), params.v_ref * params.v_n, C.DT_S)
     out.update(_marine.marine_values(table))
-    out.update({k: getattr(g, k) for k in GustParameters.__dataclass_fields__})
     out["turb_on"] = (0.0 if level == "none" else 1.0) if not marine else (
         0.0 if table is None else 1.0)
+    out.update(craft_values(params, gust, cond))
+    return out
+
+
+def craft_values(params: VehicleParams, gust: GustEvent | None, cond: Conditions
+                 ) -> dict[str, float]:
+    """The per-episode parameters of :func:`episode_values` that depend on the craft's
+    units, not on the air: the discrete gust's position and width (``s_n``) and the mean
+    wind (``v_n``). A randomised craft (``randomize={"mu": ...}``) gets these of its own
+    vehicle; the air's SI values are the nominal vehicle's episode's."""
+    g = gust_parameters(gust, params)
+    out = {k: getattr(g, k) for k in GustParameters.__dataclass_fields__}
     out.update((cond.wind or WindProfile()).coefficients(params))
     return out
+
+
+# -- per-episode randomisation of the vehicle ----------------------------------------------
+
+#: The quantities ``randomize`` may vary, in the order their factors are drawn.
+RANDOMIZE_KEYS: tuple[str, ...] = ("mu", "iy_over_c", "cm_alpha")
+#: The largest relative half-width of a ``randomize`` entry.
+RANDOMIZE_MAX_WIDTH = 0.5
+
+
+def check_randomize(value: object) -> dict[str, float] | None:
+    """The constructor's ``randomize``: None (off) or a dict of relative half-widths
+    ``w`` in [0, 0.5] keyed by :data:`RANDOMIZE_KEYS` (returned in that order, as
+    floats); ``ValueError`` naming ``randomize[...]`` and the range otherwise."""
+    if value is None:
+        return None
+    if not isinstance(value, Mapping):
+        raise ValueError(f"randomize must be None or a dict of relative half-widths in "
+                         f"[0, {RANDOMIZE_MAX_WIDTH:g}] with keys from {RANDOMIZE_KEYS}, "
+                         f"got {value!r}")
+    bad = sorted((k for k in value if not (isinstance(k, str) and k in RANDOMIZE_KEYS)),
+                 key=repr)
+    if bad:
+        raise ValueError(f"randomize has unknown keys {bad}; allowed keys are "
+                         f"{RANDOMIZE_KEYS}")
+    return {k: check_number(f"randomize[{k!r}] (relative half-width)", value[k], 0.0,
+                            RANDOMIZE_MAX_WIDTH)
+            for k in RANDOMIZE_KEYS if k in value}
+
+
+def draw_factors(rng: np.random.Generator, widths: Mapping[str, float]) -> dict[str, float]:
+    """One episode's factors, ``k -> U[1 - w_k, 1 + w_k]`` for the keys of ``widths``,
+    drawn without touching ``rng`` (the env's own stream).
+
+    They come from their own generator: a ``PCG64`` on a ``SeedSequence`` whose entropy is
+    four words of a copy of ``rng``'s bit generator *jumped twice* (the sea,
+    :meth:`Engine._install_sea`, uses the copy jumped once). The jump puts the words in a
+    substream far from the env's draws and the sea's; the SeedSequence hashes them, so
+    that two episodes whose streams start only a few draws apart (no turbulence: an
+    episode draws just its few uniforms) still get independent factors. One uniform is
+    drawn per key of :data:`RANDOMIZE_KEYS` whichever are asked for, so a key's factor
+    does not depend on which others are randomised; ``w = 0`` gives exactly 1.0.
+    """
+    words = rng.bit_generator.jumped(2).random_raw(4)
+    gen = np.random.Generator(np.random.PCG64(np.random.SeedSequence(words.tolist())))
+    u = gen.random(len(RANDOMIZE_KEYS)).tolist()
+    return {k: (1.0 - widths[k]) + 2.0 * widths[k] * x
+            for k, x in zip(RANDOMIZE_KEYS, u, strict=True) if k in widths}
+
+
+def craft_params(params: VehicleParams, factors: Mapping[str, float]) -> VehicleParams:
+    """The vehicle of an episode's factors: ``mu`` and the wing loading scaled by
+    ``factors["mu"]`` (the mass at fixed geometry: the chord is unchanged), ``iy_over_c``
+    by ``factors["iy_over_c"]`` (``C_m,alpha``'s factor is not a vehicle parameter: it
+    scales :attr:`VehicleConstants.cma_scale`). ``params`` itself when both are 1."""
+    fm = factors.get("mu", 1.0)
+    fi = factors.get("iy_over_c", 1.0)
+    if fm == 1.0 and fi == 1.0:
+        return params
+    return replace(params, mu=params.mu * fm, wing_loading=params.wing_loading * fm,
+                   iy_over_c=params.iy_over_c * fi)
+
+
+class CraftSetup(EnvSetup):
+    """The :class:`~wig_gym.envs.tasks.EnvSetup` of a randomised craft: its own vehicle
+    (units, trim: ``z = h / mu``, the wind in its ``v_n``) on the nominal vehicle's
+    aerodynamic tables, which do not depend on ``mu``, ``iy_over_c`` or the
+    ``C_m,alpha`` factor (nothing is rebuilt at reset)."""
+
+    def __init__(self, base: EnvSetup, params: VehicleParams) -> None:
+        self._tables = base.tables
+        super().__init__(params, base.nose_c, base.episode_steps)
+
+    @property
+    def tables(self):
+        """The nominal vehicle's aerodynamic tables."""
+        return self._tables
+
+
+@dataclass(frozen=True, eq=False)
+class Craft:
+    """One episode's randomised vehicle: the drawn ``factors``, the perturbed ``params``
+    and ``setup``, and ``values``, the per-env parameter rows that depend on the vehicle
+    (:meth:`Engine.vehicle_values` of it)."""
+
+    factors: dict[str, float]
+    params: VehicleParams
+    setup: EnvSetup
+    values: dict[str, float]
+
+
+@dataclass(frozen=True)
+class CraftEpisode(Episode):
+    """An :class:`~wig_gym.envs.tasks.Episode` drawn for a randomised ``craft``."""
+
+    craft: Craft | None = None
 
 
 class Engine:
@@ -74,7 +184,8 @@ class Engine:
 
     def __init__(self, task: Task, setup: EnvSetup, level: str,
                  num_envs: int | None = None,
-                 condition_kwargs: dict[str, Any] | None = None) -> None:
+                 condition_kwargs: dict[str, Any] | None = None,
+                 randomize: Mapping[str, float] | None = None) -> None:
         self.task, self.setup, self.level = task, setup, level
         #: The constructor's condition keywords (each replaces its part of the rung).
         self.condition_kwargs = dict(condition_kwargs or {})
@@ -82,10 +193,23 @@ class Engine:
         self.conditions = episode_conditions(level, self.condition_kwargs)
         self.wind = self.conditions.wind
         self.num_envs = num_envs
+        #: The relative half-widths of the per-episode randomisation (None: off).
+        self.randomize = check_randomize(randomize)
         p = setup.params
         self.params_obj = p
         self.lag_m, self.lag_f = tail_lag(p, C.DT_S)
-        self.hist_len = self.lag_m + 2
+        # The delay line is allocated once, for the longest tail delay the randomisation
+        # allows (the lightest craft: the slowest, mu and v_n^2 scale together).
+        w = (self.randomize or {}).get("mu", 0.0)
+        longest = self.lag_m if w == 0.0 else max(
+            self.lag_m, tail_lag(craft_params(p, {"mu": 1.0 - w}), C.DT_S)[0])
+        self.hist_len = longest + 2
+        #: The current episode's factors: a dict (one env) or ``(keys, N)`` rows (a
+        #: batch); None with the randomisation off.
+        self.factors: Any = None
+        if self.randomize is not None:
+            self.factors = ({k: 1.0 for k in self.randomize} if num_envs is None
+                            else np.ones((len(self.randomize), num_envs)))
         self.state_layout = Layout(STATE_FIELDS + task.memory_fields)
         self.param_layout = Layout(param_fields(task.param_fields))
         self.compiled = _dyn.STEP_BACKEND == "c"
@@ -135,31 +259,102 @@ class Engine:
         self.tables = get_model(self.params_obj).tables
 
     # -- parameters ----------------------------------------------------------------------
-    def _base_values(self) -> dict[str, float]:
-        ph, p, task = self.setup, self.params_obj, self.task
-        k = get_model(p).constants
+    @staticmethod
+    def vehicle_values(ph: EnvSetup, k: VehicleConstants, lag: tuple[int, float]
+                       ) -> dict[str, float]:
+        """The per-env parameters of the vehicle ``ph.params``: its constants ``k`` and the
+        env's values derived from the vehicle (units, limits, the tail delay ``lag`` =
+        :func:`~wig_gym.physics.gusts.tail_lag`). The same for the nominal vehicle
+        (:meth:`_base_values`) and an episode's randomised one (:meth:`craft`)."""
+        p = ph.params
         vals: dict[str, float] = {n: getattr(k, n) for n in k.names()}
         inv_tn = 1.0 / p.t_n
         lo, hi = C.SPEED_RANGE_OVER_VREF
+        lag_m, lag_f = lag
         vals.update(
             dt_tau=ph.dt_tau, v_n=p.v_n, inv_vn=1.0 / p.v_n, s_n=p.s_n, chord=p.chord,
             inv_tn=inv_tn, deg_tn=_DEG / p.t_n, vs_c=p.mu * inv_tn,
             elevator_limit=p.elevator_limit, inv_lim=1.0 / p.elevator_limit, te_c=ph.te_c,
-            nose_c=ph.nose_c, h_max=task.h_max_c, v_lo=lo * p.v_ref, v_hi=hi * p.v_ref,
-            episode_steps=float(ph.episode_steps), seg_steps=float(task.segment_steps),
-            last_seg=float(task.n_segments - 1),
-            tail_nd=p.tail_arm_over_c * p.chord / p.s_n, lag_m=float(self.lag_m),
-            lag_f=self.lag_f, lag_1f=1.0 - self.lag_f, hist_len=float(self.hist_len))
+            nose_c=ph.nose_c, v_lo=lo * p.v_ref, v_hi=hi * p.v_ref,
+            tail_nd=p.tail_arm_over_c * p.chord / p.s_n, lag_m=float(lag_m),
+            lag_f=lag_f, lag_1f=1.0 - lag_f)
+        return vals
+
+    def _base_values(self) -> dict[str, float]:
+        ph, p, task = self.setup, self.params_obj, self.task
+        vals = self.vehicle_values(ph, get_model(p).constants, (self.lag_m, self.lag_f))
+        vals.update(
+            h_max=task.h_max_c, episode_steps=float(ph.episode_steps),
+            seg_steps=float(task.segment_steps), last_seg=float(task.n_segments - 1),
+            hist_len=float(self.hist_len))
         vals.update(episode_values(p, self.level, None, self.conditions))
         vals.update(_surface.calm_values())
         vals.update(task.param_values(ph))
         return vals
 
+    # -- per-episode randomisation -------------------------------------------------------
+    def craft(self, factors: Mapping[str, float]) -> Craft:
+        """The randomised vehicle of an episode's ``factors`` (:func:`draw_factors`):
+        :func:`craft_params` of the env's vehicle, its :class:`CraftSetup` and its
+        parameter rows (:meth:`vehicle_values`, with ``cma_scale`` times
+        ``factors["cm_alpha"]``), all on the nominal vehicle's tables."""
+        p = craft_params(self.params_obj, factors)
+        ph = self.setup if p is self.params_obj else CraftSetup(self.setup, p)
+        k = VehicleConstants.of(p, self.tables)
+        fc = factors.get("cm_alpha", 1.0)
+        if fc != 1.0:
+            k = replace(k, cma_scale=k.cma_scale * fc)
+        lag = tail_lag(p, C.DT_S)
+        if lag[0] + 2 > self.hist_len:  # pragma: no cover - the range's longest is allocated
+            raise RuntimeError(f"the tail delay of {lag[0]} steps does not fit the delay "
+                               f"line of {self.hist_len} rows")
+        return Craft(dict(factors), p, ph, self.vehicle_values(ph, k, lag))
+
+    def _craft_rows(self, craft: Craft, gust: GustEvent | None, cond: Conditions
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(field indices, values)`` of an episode's randomised craft: its vehicle rows
+        and the episode's parameters in its units (:func:`craft_values`); the turbulence
+        filter and the marine tables stay the nominal vehicle's (the air does not depend
+        on the craft)."""
+        vals = {**craft.values, **craft_values(craft.params, gust, cond)}
+        keys = tuple(vals)
+        idx = self.__dict__.setdefault("_craft_idx_cache", {}).get(keys)
+        if idx is None:
+            idx = np.array([self.param_layout.index[n] for n in keys])
+            self.__dict__["_craft_idx_cache"][keys] = idx
+        return idx, np.array(list(vals.values()))
+
+    def _set_factors(self, factors: Mapping[str, float], col: int | None) -> None:
+        if col is None:
+            self.factors = dict(factors)
+        else:
+            self.factors[:, col] = [factors[k] for k in self.randomize]
+
+    def factor_info(self) -> dict[str, Any] | None:
+        """``info["randomized"]``: the current episode's factors by key (floats for one env,
+        arrays over the batch), or None with the randomisation off."""
+        if self.randomize is None:
+            return None
+        if self.num_envs is None:
+            return dict(self.factors)
+        return {k: self.factors[j].copy() for j, k in enumerate(self.randomize)}
+
     # -- episodes ------------------------------------------------------------------------
     def sample(self, rng: np.random.Generator, options: Any) -> Episode:
         """An episode of the task drawn from ``rng`` with the reset ``options``, in the
-        env's conditions where the options name none."""
-        return self.task.sample(rng, self.setup, options, self.level, self.condition_kwargs)
+        env's conditions where the options name none.
+
+        With the randomisation on, the episode's factors are drawn first, from their own
+        generator (:func:`draw_factors`: ``rng`` is left as it was), and the episode is
+        drawn from ``rng`` exactly as without them, trimmed for the randomised craft
+        (a :class:`CraftEpisode`)."""
+        if self.randomize is None:
+            return self.task.sample(rng, self.setup, options, self.level,
+                                    self.condition_kwargs)
+        craft = self.craft(draw_factors(rng, self.randomize))
+        ep = self.task.sample(rng, craft.setup, options, self.level, self.condition_kwargs)
+        return CraftEpisode(**{f.name: getattr(ep, f.name) for f in dataclasses.fields(ep)},
+                            craft=craft)
 
     def _episode_params(self, level: str, gust: GustEvent | None,
                         cond: Conditions | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -172,9 +367,12 @@ class Engine:
             hit = self._ep_cache[key] = (idx, np.array(list(vals.values())))
         return hit
 
-    def _install_sea(self, cond: Conditions, rng: np.random.Generator, col: Any) -> None:
+    def _install_sea(self, cond: Conditions, rng: np.random.Generator, col: Any,
+                     params: VehicleParams | None = None) -> None:
         """The episode's sea, drawn from a generator jumped from ``rng`` (which is left as
-        it was: switching the sea on changes no other draw of the episode)."""
+        it was: switching the sea on changes no other draw of the episode), in the units
+        of ``params`` (default the env's vehicle; a randomised craft's own: the same
+        waves in metres and seconds)."""
         idx = self._sea_idx
         if cond.sea is None:
             if self._sea_on(col):
@@ -182,8 +380,8 @@ class Engine:
             return
         sea_rng = np.random.Generator(rng.bit_generator.jumped())
         ph = self.setup
-        self.params.assign(idx, cond.sea.values(sea_rng, self.params_obj, ph.te_c, ph.nose_c,
-                                                cond.wave_direction), col)
+        self.params.assign(idx, cond.sea.values(sea_rng, params or self.params_obj, ph.te_c,
+                                                ph.nose_c, cond.wave_direction), col)
 
     @property
     def _sea_idx(self) -> np.ndarray:
@@ -206,7 +404,11 @@ class Engine:
         noise = st.noise if col is None else st.noise[col]
         turb = ep.gust_level != "none"
         P.assign(idx, vals, col)
-        self._install_sea(ep.conditions, rng, col)
+        craft = getattr(ep, "craft", None)
+        if craft is not None:  # the randomised vehicle's rows over the nominal ones
+            P.assign(*self._craft_rows(craft, ep.gust, ep.conditions), col)
+            self._set_factors(craft.factors, col)
+        self._install_sea(ep.conditions, rng, col, None if craft is None else craft.params)
         if isinstance(P.p, list):  # the pure-Python single env: lists
             noise[:] = rng.standard_normal(_NB * 4).tolist() if turb else [0.0] * len(noise)
             st.targets[:] = list(ep.targets_c)
@@ -247,6 +449,12 @@ class Engine:
         """Start new episodes without options in envs ``ids`` (the vector env's resets):
         only the random draws loop over envs, each on its own generator in the single
         env's order; the rest is the generic arithmetic on arrays."""
+        if self.randomize is not None:
+            # Each env's craft differs (its units, its trim): the single env's path, env
+            # by env, on each env's own generator.
+            for i in ids.tolist():
+                self.install(self.sample(rngs[i], None), rngs[i], i)
+            return
         task, ph, st = self.task, self.setup, self.state
         turb = self.level != "none"
         nu = task.n_uniform
@@ -348,6 +556,8 @@ class Engine:
                 code, r, term, trunc, info = call(*args, self.actions, self.obs)
             if code:
                 self._fail(code, int(r))
+            if self.factors is not None:
+                info["randomized"] = dict(self.factors)
             return r, term, trunc, info
         # The generated Python: a float array of the right shape and finite values goes in
         # as floats (comparisons are False for NaN); anything else through ``parse``.
@@ -383,7 +593,14 @@ class Engine:
 
     # -- reading the state ---------------------------------------------------------------
     def info(self) -> dict[str, Any]:
-        """The info entries (floats for one env, arrays for a batch)."""
+        """The info entries (floats for one env, arrays for a batch), with
+        ``"randomized"`` (:meth:`factor_info`) when the randomisation is on."""
+        out = self._info()
+        if self.randomize is not None:
+            out["randomized"] = self.factor_info()
+        return out
+
+    def _info(self) -> dict[str, Any]:
         st = self.state
         if self.num_envs is None:
             # transition.info, compiled (a dict made in C), or generated as straight-line
@@ -414,17 +631,19 @@ class Engine:
         d = self.state.as_dict(col)
         ph = self.setup
         chord = ph.chord
+        # The env's own units (a randomised craft's differ from the nominal vehicle's).
+        u = self._param_values(col, ("mu", "v_n"))
         from .state import FieldView
 
         s = FieldView([d[n] for n in self.state_layout.names], self.state_layout)
         return {
             "t_s": d["t"] / transition.STEPS_PER_S,
-            "height_m": d["z"] * ph.mu * chord,
+            "height_m": d["z"] * u["mu"] * chord,
             "target_height_m": d["h_ref"] * chord,
             "pitch_deg": d["theta"] * _DEG,
             "alpha_deg": (d["theta"] - d["gamma"]) * _DEG,
             "flight_path_deg": d["gamma"] * _DEG,
-            "speed_mps": d["v"] * ph.v_n,
+            "speed_mps": d["v"] * u["v_n"],
             "chord_m": chord,
             "trailing_edge_behind_cg_m": ph.te_c * chord,
             "nose_ahead_of_cg_m": ph.nose_c * chord,
@@ -438,26 +657,31 @@ class Engine:
             "elevator_deg": d["elevator"] * _DEG,
             "title": self.task.env_id,
             "terminated_reason": transition.terminated_reason(s),
-            "wind_mps": d["wind"] * ph.v_n,
+            "wind_mps": d["wind"] * u["v_n"],
             "sea_surface_m": self._sea_surface(col, d),
         }
+
+    def _param_values(self, col: int | None, names: Sequence[str]) -> dict[str, float]:
+        """The parameters ``names`` of the one env (``col=None``) or of env ``col``."""
+        view = self.params.view()
+        out = {}
+        for n in names:
+            a = np.asarray(getattr(view, n)).ravel()
+            out[n] = float(a[0 if col is None or a.size == 1 else col])
+        return out
 
     def _sea_surface(self, col: int | None, d: dict[str, float]
                      ) -> list[tuple[float, float]] | None:
         """The sea under and around the craft (``(x_offset_m, elevation_m)``, 8 chords
         behind to 8 ahead of the c.g.) for the renderer, or None over a flat sea: the same
         components as the step's (``wig_gym.physics.surface``), evaluated in NumPy."""
-        view = self.params.view()
-        p = {n: float(np.asarray(getattr(view, n)).ravel()[0 if col is None or
-                                                            np.size(getattr(view, n)) == 1
-                                                            else col])
-             for n in _surface.field_names()}
+        p = self._param_values(col, (*_surface.field_names(), "s_n", "dt_tau"))
         if p["sea_on"] < 0.5:
             return None
         ph = self.setup
         dx = np.linspace(-8.0, 8.0, 161) * ph.chord  # metres from the c.g.
-        x = d["x"] + dx / ph.s_n
-        t = d["t"] * ph.dt_tau
+        x = d["x"] + dx / p["s_n"]
+        t = d["t"] * p["dt_tau"]
         eta = np.zeros_like(dx)
         for i in range(_surface.N_SEA):
             a = p[f"sea_a{i}"]
@@ -486,6 +710,8 @@ def env_signature(task_class: type[Task], vector: bool = False) -> inspect.Signa
         inspect.Parameter("swell_height_m", kw, default=0.0, annotation="float"),
         inspect.Parameter("swell_period_s", kw, default=None, annotation="float | None"),
         inspect.Parameter("turbulence_model", kw, default="marine", annotation="str"),
+        inspect.Parameter("randomize", kw, default=None,
+                          annotation="Mapping[str, float] | None"),
     ]
     if vector:
         common = [inspect.Parameter("num_envs", inspect.Parameter.POSITIONAL_OR_KEYWORD,
@@ -497,11 +723,38 @@ def env_signature(task_class: type[Task], vector: bool = False) -> inspect.Signa
     return inspect.Signature([*common, *task], return_annotation=None)
 
 
+def check_randomize_range(task: Task, setup: EnvSetup, widths: Mapping[str, float],
+                          wind: WindProfile | None) -> None:
+    """``ValueError`` naming ``randomize`` unless every corner of the randomisation's box
+    is a valid vehicle (:class:`~wig_gym.physics.VehicleParams`' bounds, with the
+    ``C_m,alpha`` factor as its ``cm_alpha_scale``: the fastest mode, the tail delay) and
+    the task's random starts trim for the lightest and the heaviest craft."""
+    p = setup.params
+    keys = [k for k in RANDOMIZE_KEYS if widths.get(k, 0.0) > 0.0]
+    for corner in itertools.product((-1.0, 1.0), repeat=len(keys)):
+        f = {k: 1.0 + s * widths[k] for k, s in zip(keys, corner, strict=True)}
+        try:
+            replace(craft_params(p, f),
+                    cm_alpha_scale=p.cm_alpha_scale * f.get("cm_alpha", 1.0))
+        except ValueError as exc:
+            raise ValueError(f"randomize: the craft at the corner {f} of the range is not "
+                             f"a valid vehicle: {exc}") from None
+    if "mu" in keys:
+        for fm in (1.0 - widths["mu"], 1.0 + widths["mu"]):
+            try:
+                task.check_starts(CraftSetup(setup, craft_params(p, {"mu": fm})), wind)
+            except ValueError as exc:
+                raise ValueError(f"randomize: no start of the task trims for the craft "
+                                 f"with mu x {fm:g}: {exc}") from None
+
+
 def make_engine(task_class: type[Task], task_kwargs: dict[str, Any], params: VehicleParams,
                 gust_level: str | None, episode_steps: int, nose_ahead_of_cg_over_c: float,
-                num_envs: int | None) -> Engine:
+                num_envs: int | None, randomize: Mapping[str, float] | None = None
+                ) -> Engine:
     """Validate the constructor arguments (``ValueError`` naming the argument) and build
     the :class:`Engine`."""
+    widths = check_randomize(randomize)
     task_kwargs = dict(task_kwargs)
     cond_kwargs = {k: task_kwargs.pop(k) for k in CONDITION_KEYS if k in task_kwargs}
     task = task_class(**task_kwargs)
@@ -511,4 +764,6 @@ def make_engine(task_class: type[Task], task_kwargs: dict[str, Any], params: Veh
                         else gust_level)
     cond = episode_conditions(level, cond_kwargs)
     task.check_starts(setup, cond.wind)
-    return Engine(task, setup, level, num_envs, cond_kwargs)
+    if widths:
+        check_randomize_range(task, setup, widths, cond.wind)
+    return Engine(task, setup, level, num_envs, cond_kwargs, widths)

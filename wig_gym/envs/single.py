@@ -128,7 +128,8 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
     longitudinal wind at the c.g., + = headwind; ``speed_mps`` is over the water),
     ``surface_elevation_m`` (the sea under the c.g.) and ``height_above_surface_m``;
     flags ``surface_contact``, ``stalled``, ``envelope_exceeded``, ``success`` (true only
-    on the last step of a successful episode) and task-specific entries.
+    on the last step of a successful episode) and task-specific entries. With
+    ``randomize`` on, ``randomized``: the episode's factors by key (absent when off).
 
     ## Arguments
 
@@ -160,6 +161,18 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
       episode; ``swell_height_m`` in [0, 4] with ``swell_period_s`` in [2, 30]: a
       regular swell added to it (:mod:`wig_gym.envs.conditions`). The ground effect sees
       the height above the sea averaged over the chord (``docs/sea.md``).
+    * ``randomize`` - ``None`` (default: off, episodes exactly as without it) or a dict of
+      relative half-widths ``w`` in [0, 0.5] with keys from ``"mu"``, ``"iy_over_c"`` and
+      ``"cm_alpha"``: each episode draws a factor ``~ U[1 - w, 1 + w]`` per key and flies
+      that craft. ``"mu"`` scales the mass at fixed geometry (``mu`` and the wing loading;
+      the chord stays: a heavier craft trims faster, in the same ``C_L``), ``"iy_over_c"``
+      the pitch radius of gyration (``k_q = mu / (i_y/c)^2``), ``"cm_alpha"`` the wing's
+      pitch stiffness ``C_m,alpha`` about the unchanged trim curve. The factors come from
+      their own generator (derived from, not drawn from, the env's), so each seed's start
+      height, command, turbulence noise and sea are those of the unrandomised env; the
+      air is the same in m/s (the turbulence filter stays the nominal vehicle's). The
+      factors are ``info["randomized"]`` (at reset and every step). ``initial_state``
+      options are read in the drawn craft's units. See ``docs/envs.md``.
     * task-specific difficulty settings (see each task).
 
     Invalid arguments raise ``ValueError`` naming the argument and its allowed range.
@@ -211,9 +224,10 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
     def __init__(self, *, params: VehicleParams = X113, gust_level: str | None = None,
                  episode_steps: int = C.EPISODE_STEPS,
                  nose_ahead_of_cg_over_c: float = C.NOSE_AHEAD_OF_CG_OVER_C,
-                 render_mode: str | None = None, **task_kwargs: Any) -> None:
+                 render_mode: str | None = None,
+                 randomize: Mapping[str, float] | None = None, **task_kwargs: Any) -> None:
         engine = make_engine(self.task_class, task_kwargs, params, gust_level, episode_steps,
-                             nose_ahead_of_cg_over_c, None)
+                             nose_ahead_of_cg_over_c, None, randomize)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of "
                              f"{self.metadata['render_modes']}, got {render_mode!r}")

@@ -84,7 +84,10 @@ class WIGVectorEnv(VectorEnv):
     ``(N, 10)`` float32, actions exactly ``(N, n)`` of a real dtype (saturated to
     [-1, 1]; NaN/inf, another shape or a complex dtype raise ``ValueError``), rewards
     float64, flags bool. ``infos`` holds the single env's info entries as arrays (with
-    Gymnasium's ``_key`` masks).
+    Gymnasium's ``_key`` masks); with ``randomize`` on, ``infos["randomized"]`` is a dict
+    of ``(N,)`` arrays of each env's factors (with its own ``_key`` masks, as Gymnasium
+    nests a dict entry). Each env draws its craft from its own generator, as a single env
+    does, on autoreset too.
 
     ``reset(seed=..., options=...)`` takes the single env's options (applied to every env
     being reset) plus ``"reset_mask"`` (bool ``(N,)``: reset only those envs); ``seed``
@@ -104,13 +107,13 @@ class WIGVectorEnv(VectorEnv):
                  gust_level: str | None = None, episode_steps: int = C.EPISODE_STEPS,
                  nose_ahead_of_cg_over_c: float = C.NOSE_AHEAD_OF_CG_OVER_C,
                  render_mode: str | None = None, autoreset_mode: object = "next_step",
-                 **task_kwargs: Any) -> None:
+                 randomize: Mapping[str, float] | None = None, **task_kwargs: Any) -> None:
         n = check_int("num_envs", num_envs, 1, 1 << 22)
         if "max_episode_steps" in task_kwargs:  # gymnasium.make_vec(..., max_episode_steps=N)
             episode_steps = episode_steps_for(task_kwargs.pop("max_episode_steps"),
                                               episode_steps, episode_steps != C.EPISODE_STEPS)
         engine = make_engine(self.task_class, task_kwargs, params, gust_level, episode_steps,
-                             nose_ahead_of_cg_over_c, n)
+                             nose_ahead_of_cg_over_c, n, randomize)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of "
                              f"{self.metadata['render_modes']}, got {render_mode!r}")
@@ -182,8 +185,9 @@ class WIGVectorEnv(VectorEnv):
                 rngs[i], _ = seeding.np_random(seeds[i])
         saved = {i: rngs[i].bit_generator.state for i in ids.tolist()}
         try:
-            eps = ([eng.sample(rngs[i], opts)
-                    for i in ids.tolist()] if opts else None)
+            # (Randomised crafts are drawn and checked first too: each env's differs.)
+            eps = ([eng.sample(rngs[i], opts) for i in ids.tolist()]
+                   if opts or eng.randomize is not None else None)
         except Exception:
             for i, st in saved.items():
                 rngs[i].bit_generator.state = st
@@ -256,6 +260,10 @@ class WIGVectorEnv(VectorEnv):
                 for k in list(final_info):
                     if k.startswith("_"):
                         final_info[k] = done.copy()
+                    elif isinstance(final_info[k], dict):  # "randomized"
+                        for kk in list(final_info[k]):
+                            if kk.startswith("_"):
+                                final_info[k][kk] = done.copy()
                 self.last_final = (ids, eng.obs[ids].copy(), final_info)
                 eng.install_batch(ids, self._rngs)
                 infos["final_obs"] = final_obs
@@ -271,6 +279,10 @@ class WIGVectorEnv(VectorEnv):
         info = self.engine.info()
         mask = np.ones(self.num_envs, dtype=bool)
         for k in list(info):
+            v = info[k]
+            if isinstance(v, dict):  # "randomized": a dict of arrays, as Gymnasium nests
+                for kk in list(v):
+                    v["_" + kk] = mask
             info["_" + k] = mask
         return info
 
