@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from gymnasium.utils import seeding
 
-import wig_gym  # noqa: F401
+import wig_gym
 from wig_gym.envs import constants as C
 from wig_gym.envs.conditions import LEGACY_0_1
 from wig_gym.envs.vector import WIGHeightVectorEnv
 from wig_gym.physics import dynamics as D
-from wig_gym.physics import sea
+from wig_gym.physics import sea, surface
 from wig_gym.physics.backend import FLOAT
 from wig_gym.physics.surface import N_SEA
 
@@ -34,14 +34,16 @@ def _trim_action(env):
 def test_surface_under_the_cg_is_the_sea_at_the_crafts_position(wind):
     """info['surface_elevation_m'] equals the numpy reference sea.elevation at the
     craft's own downrange position and time, with the components the episode drew
-    (a generator jumped from the episode's, after its start draws)."""
+    (a PCG64 seeded through a SeedSequence by four words of the episode's generator
+    jumped once, after its start draws)."""
     seed = 11
     env = gym.make("WIGHeight-v0", gust_level="none", wind_speed_mps=wind, **SEA).unwrapped
     _, info = env.reset(seed=seed)
     rng, _ = seeding.np_random(seed)
     rng.random(env.task.n_uniform)
-    comps = sea.sea_components(0.5, 3.5, np.random.Generator(rng.bit_generator.jumped()),
-                               n=N_SEA, direction=-1)
+    words = rng.bit_generator.jumped().random_raw(4).tolist()
+    sea_rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(words)))
+    comps = sea.sea_components(0.5, 3.5, sea_rng, n=N_SEA, direction=-1)
     a = _trim_action(env)
     worst = 0.0
     for _ in range(200):
@@ -93,9 +95,12 @@ def test_sea_terms_vanish_exactly_with_zero_amplitudes():
 
 
 def test_switching_the_sea_on_leaves_the_start_and_the_turbulence_unchanged():
+    # MIL-F-8785C's filter does not depend on the height (the marine one does, so there
+    # a sea that moves the craft across a grid height changes the gust by physics).
     out = []
     for kw in ({}, SEA):
-        env = gym.make("WIGHeight-v0", gust_level="moderate", **kw).unwrapped
+        env = gym.make("WIGHeight-v0", gust_level="moderate", turbulence_model="mil-f-8785c",
+                       **kw).unwrapped
         _, info = env.reset(seed=9)
         rec = [(info["height_m"], info["speed_mps"], info["gust_w_mps"])]
         for _ in range(100):
@@ -202,3 +207,20 @@ def test_the_render_view_carries_the_sea_the_step_flies_over_and_the_wind():
     flat = gym.make("WIGHeight-v0", gust_level="none").unwrapped
     flat.reset(seed=2)
     assert flat.engine.render_view(None, [])["sea_surface_m"] is None
+
+
+def test_consecutive_episodes_without_turbulence_get_independent_seas():
+    """Without turbulence an episode advances the env's generator by only its few start
+    uniforms; the sea must still be a fresh draw (wig-gym 0.2 shared 30 of 32 phases
+    between consecutive episodes)."""
+    env = gym.make("WIGHeight-v0", gust_level="none", **SEA).unwrapped
+    env.reset(seed=5)
+    # the phases of the 32 components
+    idx = [env.engine.param_layout.index[n] for n in surface.field_names()
+           if n.startswith("sea_p") and n[5:].isdigit()]
+    assert len(idx) == N_SEA
+    first = np.asarray(env.engine.params.p)[idx].copy()
+    env.reset()
+    second = np.asarray(env.engine.params.p)[idx]
+    shared = np.isin(np.round(first, 12), np.round(second, 12)).sum()
+    assert shared <= 1, f"{shared} of {len(idx)} sea parameters repeat"

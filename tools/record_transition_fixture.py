@@ -13,7 +13,10 @@ its own that changes dynamics, tasks or defaults on purpose, and say why there.
 Recorded at 95cab3c (wig-gym 0.1.0), before "One transition, written once"; re-recorded at
 831dacd (wig-gym 0.2.0) for the free-air drag fix, which changes every episode slightly
 (the wind and the sea, added at 4ec39cb, replayed the 95cab3c fixture unchanged in calm
-air over a flat sea).
+air over a flat sea). Re-recorded for wig-gym 0.3.0 at 0a37351 (every reward changes,
+info gains cost and end_cause; the dynamics do not) and at 6d69643 (the sea's generator
+is seeded through a SeedSequence, so seas with turbulence off are independent between
+episodes: every sea episode changes, calm ones do not).
 """
 
 from __future__ import annotations

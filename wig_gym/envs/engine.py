@@ -369,16 +369,23 @@ class Engine:
 
     def _install_sea(self, cond: Conditions, rng: np.random.Generator, col: Any,
                      params: VehicleParams | None = None) -> None:
-        """The episode's sea, drawn from a generator jumped from ``rng`` (which is left as
-        it was: switching the sea on changes no other draw of the episode), in the units
-        of ``params`` (default the env's vehicle; a randomised craft's own: the same
-        waves in metres and seconds)."""
+        """The episode's sea, drawn from its own generator (``rng`` is left as it was:
+        switching the sea on changes no other draw of the episode), in the units of
+        ``params`` (default the env's vehicle; a randomised craft's own: the same waves in
+        metres and seconds).
+
+        The generator is a ``PCG64`` on a ``SeedSequence`` of four words of a copy of
+        ``rng``'s bit generator jumped once (wig-gym 0.3; 0.2 drew from the jumped copy
+        itself, so that without turbulence, where an episode advances ``rng`` by only its
+        few uniforms, consecutive episodes of one env shared 30 of their 32 wave phases).
+        """
         idx = self._sea_idx
         if cond.sea is None:
             if self._sea_on(col):
                 self.params.assign(idx, np.zeros(len(idx)), col)
             return
-        sea_rng = np.random.Generator(rng.bit_generator.jumped())
+        words = rng.bit_generator.jumped().random_raw(4)
+        sea_rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(words.tolist())))
         ph = self.setup
         self.params.assign(idx, cond.sea.values(sea_rng, params or self.params_obj, ph.te_c,
                                                 ph.nose_c, cond.wave_direction), col)
