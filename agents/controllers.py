@@ -30,48 +30,64 @@ What each controller uses of the observation (decoded with the constants of
                    (``airspeed_error``) - the note's stabilisation of the P-branch
 ``pid``            height-hold PID on the elevator (height error, integral, vertical speed
                    as the derivative on measurement) commanding pitch, a pitch/pitch-rate
-                   inner loop (gains scheduled with dynamic pressure), anti-windup, an
-                   alpha limiter (``flight_path``), the lift-hold gust feed-forward to the
-                   pitch command from ``airspeed_error`` (pitot) and the vane's gust angle
-                   ``alpha - (pitch - flight_path)``; throttle from a speed hold on an
+                   inner loop (gains scheduled with dynamic pressure), anti-windup, a
+                   two-sided alpha limiter (``flight_path``), the lift-hold gust feed-forward
+                   to the pitch command from ``airspeed_error`` (pitot) and the vane's gust
+                   angle ``alpha - (pitch - flight_path)``; throttle from a speed hold on an
                    inertial-speed estimate (complementary filter: pitot ``airspeed_error``
-                   below, the nominal model's along-path acceleration from the observation
-                   and the applied ``throttle``/``elevator`` above). Flies the gust-
-                   penetration speed (below)
+                   below, the design model's along-path acceleration from the observation
+                   and the applied ``throttle``/``elevator`` above). Flies the cruise speed
+                   ``speed_ratio`` (below)
 ``pid_throttle``   throttle-only height PID (height error, integral, vertical speed) for
                    WIGThrustAltitude-v0, bumpless from the current throttle
 ``lqr``            gain-scheduled discrete LQG (``agents/lqr_design.py``): a steady-state
                    Kalman filter with the Dryden gust model of the design turbulence
-                   (moderate) estimates inertial speed and gust states from
+                   (below) estimates inertial speed and gust states from
                    ``airspeed_error``, ``flight_path``, ``pitch``, ``pitch_rate``, ``height``,
                    ``alpha`` and the applied ``throttle``/``elevator``; an LQR on the plant,
                    gust and height-error-integral states flies it (gust feed-forward), with
-                   an alpha limiter. Flies the gust-penetration speed (below)
+                   a two-sided alpha limiter. Flies the cruise speed ``speed_ratio``
 =================  ==========================================================================
 
-What the feedback controllers know besides the observation: the nominal vehicle model
-(trims, the LQR's linearisation and the filters' predictions) and the statistics of the
-design turbulence (MIL-F-8785C moderate, :data:`agents.lqr_design.DESIGN_TURBULENCE`),
-the same whatever level they fly in. Episodes start trimmed at ``v_ref``: both take that
-as the speed prior.
+**What the feedback controllers know besides the observation.**
 
-**Gust-penetration speed.** ``pid`` and ``lqr`` accelerate from ``v_ref`` (at the spare
-thrust of the reference trim, :class:`SpeedCommand`) to the speed
-:func:`agents.lqr_design.penetration_speed` chooses by a stated rule (Rice's formula on
-the LQG's linear closed loop in the design turbulence: at most 1e-3 expected surface
-contacts per episode at the lowest target height), 1.25 ``v_ref`` for X113: a headwind
-gust of given size is a smaller share of the airspeed there and the stall margin is
-larger. This costs the task's speed penalty (``HeightTask.W_SPEED``) in the reward.
+* *The design vehicle* (``design`` of :func:`make_controller`; default the env's
+  constructor ``params``, its nominal vehicle): trims, the LQR's linearisation and the
+  filters' predictions. The env may fly another vehicle (a model error).
+* *The design turbulence* (``design_conditions``; default the env's own default
+  conditions, read off ``env.unwrapped.engine``): :func:`agents.lqr_design.design_turbulence`
+  turns them into a Dryden model - the marine surface layer's at the conditions' 10 m wind
+  taken at :data:`~agents.lqr_design.DESIGN_HEIGHT_C` = 1 chord, MIL-F-8785C's of the rung
+  with that model, and a floor (the marine model of a 1 m/s wind) where there is no
+  turbulence. The LQG's Kalman filter and gust feed-forward are designed for it; the PID
+  takes its complementary filter's time constant from it (5 ``L_u / V``). A reset option
+  that changes the conditions of one episode does not change the design.
+* Episodes start trimmed at ``v_ref``: both take that as the speed prior.
 
-Gains of the PID loops are in ``agents/pid_gains.json``, written by
-``python -m agents.tune_pid`` (seeded tuning episodes disjoint from every evaluation
-seed). Physical conventions: positive elevator is trailing edge down (nose-down
-moment, ``C_mde < 0``).
+**Cruise speed.** ``pid`` and ``lqr`` accelerate from ``v_ref`` (at the spare thrust of
+the reference trim, :class:`SpeedCommand`) to the cruise ratio ``speed_ratio`` (over
+``v_ref``), a tuned entry of the gains file (:data:`~agents.lqr_design.DEFAULT_SPEED_RATIO`
+= 1.25 where the entry has none; the ``speed_ratio`` keyword overrides it); the LQR's
+schedule is designed at that ratio. Faster, a gust is a smaller share of the airspeed and
+the stall margin is larger; the task's speed penalty prices it.
+
+**Alpha limiter, both sides.** The pitch command (PID) or the elevator (LQR, as an
+alpha-hold loop with the LQR's own pitch and rate gains) keeps ``theta - gamma`` (the
+envelope's alpha in calm air) between :func:`alpha_floor` = ``ALPHA_MIN_RAD + 0.05`` rad
+(-0.15 rad) and :func:`alpha_limit` = ``alpha_stall - 2 stall_width``; without the floor a
+strong up-gust ended episodes as ``"alpha_low"``.
+
+**Gains** are in ``agents/pid_gains.json``, per task and controller, written by
+``python -m agents.tune`` (the task's own return on seeded tuning episodes disjoint from
+every evaluation seed; ``docs/baselines.md``); :func:`controller_gains` reads them with
+the stated defaults (:data:`GAIN_DEFAULTS`) for what an older file lacks. Physical
+conventions: positive elevator is trailing edge down (nose-down moment, ``C_mde < 0``).
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -81,11 +97,19 @@ import numpy as np
 from wig_gym.envs import constants as C
 from wig_gym.physics import X113, VehicleParams, get_model, gusts, trim, turbulence
 from wig_gym.physics.backend import NUMPY
-from wig_gym.physics.turbulence import turbulence_filter
 
-from .lqr_design import DESIGN_TURBULENCE
+from .lqr_design import (
+    BRYSON_WEIGHTS,
+    DEFAULT_SPEED_RATIO,
+    WEIGHT_KEYS,
+    DesignTurbulence,
+    design_turbulence,
+    gust_model,
+)
 
 GAINS_FILE = Path(__file__).resolve().parent / "pid_gains.json"
+#: The schema of the gains file :mod:`agents.tune` writes (1: the earlier flat sections).
+GAINS_SCHEMA = 2
 
 _SCALE = np.asarray(C.OBS_SCALE, dtype=np.float64)
 _OFFSET = np.asarray(C.OBS_OFFSET, dtype=np.float64)
@@ -110,16 +134,116 @@ def trim_at(params: VehicleParams, h_over_c: float) -> tuple[float, float, float
     return _trim_cached(params, round(h, 4))
 
 
-def load_gains(path: Path = GAINS_FILE) -> dict[str, dict[str, float]]:
-    """The tuned PID gains; a missing or malformed file is a clear error."""
+#: The task whose gains entry a controller built without an env uses.
+DEFAULT_TASK: dict[str, str] = {"autothrottle": "WIGHeight-v0", "pid": "WIGHeight-v0",
+                                "lqr": "WIGHeight-v0", "pid_throttle": "WIGThrustAltitude-v0"}
+#: Command shaping of the height reference (:class:`RefShaper`) where an entry has none.
+DEFAULT_SHAPING: dict[str, float] = {"tau_s": 3.0, "max_rate_c": 0.15}
+#: What a gains entry may lack and its stated default (files written before the speed
+#: command and the LQR weights were tuned): the cruise speed :data:`DEFAULT_SPEED_RATIO`,
+#: the LQR's Bryson weights (multipliers 1), the default shaping, no PID feed-forward.
+GAIN_DEFAULTS: dict[str, dict[str, float]] = {
+    "autothrottle": {},
+    "pid": {"speed_ratio": DEFAULT_SPEED_RATIO, "kff_v": 0.0, "kff_w": 0.0,
+            **DEFAULT_SHAPING},
+    "pid_throttle": dict(DEFAULT_SHAPING),
+    "lqr": {"speed_ratio": DEFAULT_SPEED_RATIO, **DEFAULT_SHAPING,
+            **dict(zip(WEIGHT_KEYS, BRYSON_WEIGHTS, strict=True))},
+}
+#: The keys each controller needs (besides :data:`GAIN_DEFAULTS`).
+GAIN_KEYS: dict[str, tuple[str, ...]] = {
+    "autothrottle": ("kp_v", "ki_v"),
+    "pid": ("kp_h", "ki_h", "kd_h", "kp_theta", "kq", "theta_cmd_limit", "int_limit",
+            "kp_v", "ki_v"),
+    "pid_throttle": ("kp_h", "ki_h", "kd_h"),
+    "lqr": (),
+}
+#: Cruise speeds (over ``v_ref``) a controller accepts: the trims exist over 0.03-20 c.
+SPEED_RATIO_RANGE: tuple[float, float] = (0.85, 1.45)
+
+
+def _schema1(gains: Mapping[str, Any]) -> dict[str, dict[str, dict[str, float]]]:
+    """The flat sections of a schema-1 file (``autothrottle``, ``pid``, ``pid_throttle``,
+    ``shaping``, shared by every task) as per-task entries."""
+    shaping = dict(gains.get("shaping", DEFAULT_SHAPING))
+    at = dict(gains.get("autothrottle", {}))
+    pid = {**{k: at[k] for k in ("kp_v", "ki_v") if k in at}, **gains.get("pid", {}),
+           **shaping}
+    entries = {"autothrottle": at, "pid": pid,
+               "pid_throttle": {**gains.get("pid_throttle", {}), **shaping},
+               "lqr": dict(shaping)}
+    present = {n: n == "lqr" or n in gains for n in entries}
+    return {task: {n: dict(entries[n]) for n in names if present.get(n)}
+            for task, names in APPLICABLE.items()}
+
+
+def load_gains(path: Path | str = GAINS_FILE) -> dict[str, dict[str, dict[str, float]]]:
+    """The tuned gains as ``{task: {controller: {gain: value}}}``; a missing or malformed
+    file is a clear error. Reads both schemas: 2 (``agents.tune``: ``controllers[task]
+    [name]["gains"]``) and 1 (flat sections shared by every task: each task gets them).
+    Values are as in the file: :func:`controller_gains` fills the stated defaults."""
     try:
         data = json.loads(Path(path).read_text())
     except FileNotFoundError:
-        raise FileNotFoundError(f"PID gains file {path} is missing; run "
-                                "`python -m agents.tune_pid` to create it") from None
+        raise FileNotFoundError(f"gains file {path} is missing; run "
+                                "`python -m agents.tune` to create it") from None
     except json.JSONDecodeError as e:
-        raise ValueError(f"PID gains file {path} is not valid JSON: {e}") from None
-    return data["gains"]
+        raise ValueError(f"gains file {path} is not valid JSON: {e}") from None
+    if not isinstance(data, dict) or not ("controllers" in data or "gains" in data):
+        raise ValueError(f"gains file {path} has neither 'controllers' (schema 2) nor "
+                         "'gains' (schema 1)")
+    if "controllers" in data:
+        return {task: {name: dict(entry["gains"]) for name, entry in entries.items()}
+                for task, entries in data["controllers"].items()}
+    return _schema1(data["gains"])
+
+
+def controller_gains(name: str, task: str | None = None,
+                     path: Path | str = GAINS_FILE) -> dict[str, float]:
+    """The gains of controller ``name`` for ``task`` (default :data:`DEFAULT_TASK`) from
+    the gains file, with :data:`GAIN_DEFAULTS` for what the entry lacks. A task without an
+    entry of its own (a file tuned for fewer tasks) uses the default task's entry."""
+    if name not in GAIN_DEFAULTS:
+        raise ValueError(f"no gains for controller {name!r}; tuned: {sorted(GAIN_DEFAULTS)}")
+    g = load_gains(path)
+    entry = g.get(task or DEFAULT_TASK[name], {}).get(name)
+    if entry is None:
+        entry = g.get(DEFAULT_TASK[name], {}).get(name)
+    if entry is None:
+        raise ValueError(f"gains file {path} has no entry for {name!r}")
+    return complete_gains(name, entry)
+
+
+def complete_gains(name: str, gains: Mapping[str, Any]) -> dict[str, float]:
+    """``gains`` of controller ``name`` with :data:`GAIN_DEFAULTS` filled in; a schema-1
+    style mapping of sections (``{"pid": {...}, "shaping": {...}, ...}``) is taken apart.
+    ``ValueError`` naming a missing key."""
+    if name in gains and isinstance(gains[name], Mapping):
+        gains = _schema1(gains)[DEFAULT_TASK[name]][name]
+    out = {**GAIN_DEFAULTS[name], **{k: float(v) for k, v in gains.items()}}
+    missing = [k for k in GAIN_KEYS[name] if k not in out]
+    if missing:
+        raise ValueError(f"{name} gains lack {missing}")
+    return out
+
+
+def _gains(name: str, gains: Mapping[str, Any] | None, task: str | None) -> dict[str, float]:
+    return controller_gains(name, task) if gains is None else complete_gains(name, gains)
+
+
+def env_task_id(env: Any) -> str | None:
+    """The registered id (``"WIGHeight-v0"``, ...) of a wig-gym env, single or vector
+    (None for another env)."""
+    spec = getattr(env, "spec", None)
+    if spec is not None and getattr(spec, "id", None) in APPLICABLE:
+        return spec.id
+    base = env.unwrapped if hasattr(env, "unwrapped") else env
+    cls = type(base).__name__
+    for task in APPLICABLE:
+        stem = task.split("-")[0]
+        if cls in (f"{stem}Env", f"{stem}VectorEnv"):
+            return task
+    return None
 
 
 #: Margin (in stall-model ramp widths) of the alpha limiters below the stall angle.
@@ -131,6 +255,20 @@ def alpha_limit(params: VehicleParams) -> float:
     stall model's ramp (which starts at ``alpha_stall - stall_width``) with one more width
     for the overshoot."""
     return params.alpha_stall - ALPHA_MARGIN_WIDTHS * params.stall_width
+
+
+#: Margin (rad) of the alpha limiters above the envelope's lower bound
+#: :data:`wig_gym.envs.constants.ALPHA_MIN_RAD` (-0.2 rad), for the overshoot of the
+#: pitch loop: 0.05 rad (2.9 deg), so the floor is -0.15 rad (-8.6 deg).
+ALPHA_LOW_MARGIN_RAD = 0.05
+
+
+def alpha_floor() -> float:
+    """Alpha the limiters hold at least (rad): ``ALPHA_MIN_RAD + ALPHA_LOW_MARGIN_RAD``.
+    Without it a strong up-gust (+6 m/s, 1-cosine over 30 m, in calm air) ends the
+    episode as ``"alpha_low"``: the craft rises with the gust while the height loop holds
+    the nose down, and ``theta - gamma`` falls below -0.2 rad."""
+    return C.ALPHA_MIN_RAD + ALPHA_LOW_MARGIN_RAD
 
 
 class Controller:
@@ -157,15 +295,38 @@ class Controller:
         every row from its observation."""
         self._state = None
 
+    #: What :meth:`from_env` reads off the env for the constructor besides the vehicle
+    #: and the action dimension: ``"task"`` (the gains entry) and ``"design_conditions"``
+    #: (the design turbulence).
+    env_keywords: tuple[str, ...] = ()
+
     @classmethod
-    def from_env(cls, env: Any, **kwargs: Any) -> Controller:
-        """Build the controller for ``env`` (single or vector): its vehicle parameters (the
-        nominal ``X113`` if it has none) and its action dimension; ``kwargs`` go to the
-        constructor."""
+    def from_env(cls, env: Any, design: VehicleParams | None = None,
+                 **kwargs: Any) -> Controller:
+        """Build the controller for ``env`` (single or vector).
+
+        ``design``: the :class:`~wig_gym.physics.VehicleParams` the controller's model
+        (trims, the LQR's linearisation, the filters' predictions) is built from; None:
+        the env's own constructor ``params`` (its nominal vehicle; ``X113`` for an env
+        without any). It may differ from the vehicle the env flies (a model error).
+        Also read off the env, unless given in ``kwargs``: the action dimension, the task
+        (which gains entry) and the env's default conditions (the design turbulence,
+        :func:`agents.lqr_design.design_turbulence`). ``kwargs`` go to the constructor.
+        """
         base = env.unwrapped if hasattr(env, "unwrapped") else env
-        params = getattr(base, "params", X113)
+        if design is None:
+            design = getattr(base, "params", X113)
+        if not isinstance(design, VehicleParams):
+            raise TypeError(f"design must be a VehicleParams (or None: the env's), got "
+                            f"{type(design).__name__}")
         space = getattr(env, "single_action_space", env.action_space)
-        return cls(params=params, action_dim=int(space.shape[0]), **kwargs)
+        if "task" in cls.env_keywords and "task" not in kwargs:
+            kwargs["task"] = env_task_id(env)
+        if "design_conditions" in cls.env_keywords and "design_conditions" not in kwargs:
+            engine = getattr(base, "engine", None)
+            if engine is not None:
+                kwargs["design_conditions"] = (engine.level, engine.conditions)
+        return cls(params=design, action_dim=int(space.shape[0]), **kwargs)
 
     # -- to implement -------------------------------------------------------------
     def init_state(self, d: dict[str, np.ndarray], rows: np.ndarray, state: np.ndarray) -> None:
@@ -279,11 +440,13 @@ class Autothrottle(Controller):
 
     name = "autothrottle"
     state_dim = 3  # throttle trim, elevator trim, airspeed integral
+    env_keywords = ("task",)
 
-    def __init__(self, params=X113, action_dim=2, dt_s=C.DT_S, gains=None):
+    def __init__(self, params=X113, action_dim=2, dt_s=C.DT_S, gains=None, *, task=None):
         super().__init__(params, action_dim, dt_s)
-        g = gains or load_gains()["autothrottle"]
-        self.at = AirspeedHold(g, dt_s)
+        #: The gains flown (``gains``, else the gains file's entry of ``task``).
+        self.g = _gains("autothrottle", gains, task)
+        self.at = AirspeedHold(self.g, dt_s)
 
     def init_state(self, d, rows, state):
         """Start the rows ``rows``: the trim at each row's target; the airspeed hold's
@@ -300,27 +463,28 @@ class Autothrottle(Controller):
 
 class SpeedCommand:
     """The commanded (inertial) speed over ``v_ref``: from ``v_ref``, where episodes
-    start trimmed, to the gust-penetration speed
-    (:func:`agents.lqr_design.penetration_speed`), accelerating at :attr:`RAMP_FRACTION`
-    of the spare thrust-to-weight of the reference trim at h/c = 1 (all of it: the
-    quickest the engine allows, about 4.6 s to 1.25 v_ref; at half of it more episodes
-    met a strong tailwind gust while still slow)."""
+    start trimmed, to the cruise ratio ``target`` (a tuned gain, ``speed_ratio``),
+    changing at :attr:`RAMP_FRACTION` of the spare thrust-to-weight of the reference trim
+    at h/c = 1 per unit time (all of it: the quickest the engine allows, about 4.6 s to
+    1.25 v_ref)."""
 
     RAMP_FRACTION = 1.0
 
-    def __init__(self, params: VehicleParams, dt_s: float, target: float | None = None
-                 ) -> None:
-        from .lqr_design import penetration_speed
-
-        self.target = penetration_speed(params, dt_s) if target is None else target
+    def __init__(self, params: VehicleParams, dt_s: float, target: float) -> None:
+        lo, hi = SPEED_RATIO_RANGE
+        if not lo <= float(target) <= hi:
+            raise ValueError(f"speed_ratio must be in [{lo:g}, {hi:g}], got {target!r}")
+        self.target = float(target)
         spare = params.thrust_max * (1.0 - trim_at(params, 1.0)[0])
         self.step = self.RAMP_FRACTION * spare * (dt_s / params.t_n) / params.v_ref
 
     def __call__(self, v_cmd: np.ndarray) -> np.ndarray:
-        return np.minimum(v_cmd + self.step, self.target)
+        r = self.target
+        return np.where(v_cmd <= r, np.minimum(v_cmd + self.step, r),
+                        np.maximum(v_cmd - self.step, r))
 
     def blend(self, v_cmd: np.ndarray) -> np.ndarray:
-        """Weight of the penetration-speed trim: 0 at ``v_ref``, 1 at the target."""
+        """Weight of the cruise-speed trim: 0 at ``v_ref``, 1 at the target."""
         if self.target == 1.0:
             return np.zeros_like(v_cmd)
         return np.clip((v_cmd - 1.0) / (self.target - 1.0), 0.0, 1.0)
@@ -358,21 +522,28 @@ class PID(Controller):
     # height-error integral (chord s), speed integral, shaped command, speed command,
     # inertial speed estimate (v_n)
     state_dim = 5
+    env_keywords = ("task", "design_conditions")
 
-    def __init__(self, params=X113, action_dim=2, dt_s=C.DT_S, gains=None):
+    def __init__(self, params=X113, action_dim=2, dt_s=C.DT_S, gains=None, *, task=None,
+                 speed_ratio=None, design_conditions=None, low_alpha_limit=True):
         super().__init__(params, action_dim, dt_s)
-        g = gains or load_gains()
-        self.g = g["pid"]
-        # Its own speed-loop gains (tuned with the PID), else the autothrottle's.
-        self.at = AirspeedHold({k: self.g.get(k, g["autothrottle"][k]) for k in ("kp_v", "ki_v")},
-                               dt_s)
-        self.shape = RefShaper(g["shaping"]["tau_s"], g["shaping"]["max_rate_c"], dt_s)
-        self.speed = SpeedCommand(params, dt_s)
+        #: The gains flown (``gains``, else the gains file's entry of ``task``), with the
+        #: stated defaults filled in (:data:`GAIN_DEFAULTS`).
+        self.g = g = _gains("pid", gains, task)
+        self.at = AirspeedHold(g, dt_s)  # its own speed-loop gains, tuned with the PID
+        self.shape = RefShaper(g["tau_s"], g["max_rate_c"], dt_s)
+        self.speed = SpeedCommand(params, dt_s, g["speed_ratio"] if speed_ratio is None
+                                  else speed_ratio)
+        #: Whether the alpha limiter also guards the low side (:func:`alpha_floor`).
+        self.low_alpha_limit = bool(low_alpha_limit)
         self._model = get_model(params)
+        #: What the controller is told of the turbulence (:func:`design_turbulence`).
+        self.design = design_turbulence(design_conditions)
         # Complementary filter of the inertial speed: pitot airspeed below 1/T_c, the
-        # modelled along-path acceleration above; T_c = 5 u-gust correlation times L_u/V.
-        scales = turbulence_filter(params, DESIGN_TURBULENCE).scales
-        t_c = 5.0 * scales.length_u / (params.v_ref * params.v_n)
+        # modelled along-path acceleration above; T_c = 5 u-gust correlation times L_u/V
+        # of the design turbulence.
+        length_u = gust_model(params, self.design, dt_s).length_u_m
+        t_c = 5.0 * length_u / (params.v_ref * params.v_n)
         self._k_c = dt_s / t_c
 
     def init_state(self, d, rows, state):
@@ -426,9 +597,13 @@ class PID(Controller):
                      - g["kd_h"] * (d["vertical_speed"] - rate)
                      - g.get("kff_v", 0.0) * v_err - g.get("kff_w", 0.0) * alpha_gust)
         lim = g["theta_cmd_limit"]
-        # Alpha limiter: no pitch command above the flight path plus the alpha limit.
-        hi = np.minimum(th_t + lim, d["flight_path"] + alpha_limit(self.params))
-        theta_sat = np.clip(theta_cmd, np.minimum(th_t - lim, hi), hi)
+        # Alpha limiter (after the command limit about trim, so it has the last word): no
+        # pitch command above the flight path plus the alpha limit, nor below it plus the
+        # alpha floor (theta - gamma is the envelope's alpha in calm air).
+        theta_sat = np.minimum(np.clip(theta_cmd, th_t - lim, th_t + lim),
+                               d["flight_path"] + alpha_limit(self.params))
+        if self.low_alpha_limit:
+            theta_sat = np.maximum(theta_sat, d["flight_path"] + alpha_floor())
         grow = (theta_cmd == theta_sat) | (np.sign(e) == np.sign(theta_cmd - theta_sat))
         state[:, 0] = np.clip(np.where(grow, integ + e * self.dt_s, integ),
                               -g["int_limit"], g["int_limit"])
@@ -449,12 +624,13 @@ class ThrottlePID(Controller):
 
     name = "pid_throttle"
     state_dim = 2  # integrator in throttle units (starts at the current throttle), command
+    env_keywords = ("task",)
 
-    def __init__(self, params=X113, action_dim=1, dt_s=C.DT_S, gains=None):
+    def __init__(self, params=X113, action_dim=1, dt_s=C.DT_S, gains=None, *, task=None):
         super().__init__(params, action_dim, dt_s)
-        g = gains or load_gains()
-        self.g = g["pid_throttle"]
-        self.shape = RefShaper(g["shaping"]["tau_s"], g["shaping"]["max_rate_c"], dt_s)
+        #: The gains flown (``gains``, else the gains file's entry of ``task``).
+        self.g = g = _gains("pid_throttle", gains, task)
+        self.shape = RefShaper(g["tau_s"], g["max_rate_c"], dt_s)
 
     def init_state(self, d, rows, state):
         """Start the rows ``rows``: the throttle integrator at the applied throttle (a bumpless
@@ -489,33 +665,56 @@ class LQR(Controller):
     pitot readings. Trims are interpolated (in log height) at the shaped height command
     (:class:`RefShaper`, the equilibrium being regulated to), gains at the current
     height, so the flare's descent uses the local linearisation; trims and gains blend
-    between the designs at ``v_ref`` and at the penetration speed with the speed command
-    (:class:`SpeedCommand`). An alpha limiter (max-select on the elevator at
-    :func:`alpha_limit`) guards the stall; the height integral holds while it acts.
+    between the designs at ``v_ref`` and at the cruise ratio ``speed_ratio`` with the speed
+    command (:class:`SpeedCommand`). A two-sided alpha limiter (max-select on the elevator
+    at :func:`alpha_limit`, min-select at :func:`alpha_floor`) guards the stall and the
+    envelope's low alpha; the height integral holds while it acts.
+
+    ``schedule`` (a :class:`~agents.lqr_design.SpeedSchedule`) replaces the design;
+    otherwise it is :func:`~agents.lqr_design.schedule_cached` at the entry's (or the
+    keyword's) ``speed_ratio`` and ``weights`` for ``design_conditions``.
     """
 
     name = "lqr"
     state_dim = 15  # xi, h command, speed command, x_hat (5), s_hat (4), w history (3)
+    env_keywords = ("task", "design_conditions")
 
     # slices of the state
     _XI, _CMD, _V, _X, _S, _H = 0, 1, 2, slice(3, 8), slice(8, 12), 12
 
-    def __init__(self, params=X113, action_dim=2, dt_s=C.DT_S, schedule=None, gains=None):
+    def __init__(self, params=X113, action_dim=2, dt_s=C.DT_S, schedule=None, gains=None, *,
+                 task=None, speed_ratio=None, design_conditions=None, weights=None,
+                 low_alpha_limit=True):
         super().__init__(params, action_dim, dt_s)
         if action_dim != 2:
             raise ValueError("the LQR baseline needs both controls (action_dim 2)")
         from .lqr_design import schedule_cached
 
-        self.schedule = schedule or schedule_cached(params, dt_s)
-        g = (gains or load_gains())["shaping"]
+        #: The gains flown (``gains``, else the gains file's entry of ``task``): shaping,
+        #: ``speed_ratio`` and the weight multipliers of :data:`WEIGHT_KEYS`.
+        self.g = g = _gains("lqr", gains, task)
+        if weights is None:
+            weights = tuple(g[k] for k in WEIGHT_KEYS)
+        elif isinstance(weights, Mapping):
+            weights = tuple(float(weights.get(k, 1.0)) for k in WEIGHT_KEYS)
+        if schedule is None:
+            ratio = g["speed_ratio"] if speed_ratio is None else speed_ratio
+            SpeedCommand(params, dt_s, ratio)  # checks the ratio before the design
+            schedule = schedule_cached(params, dt_s, ratio,
+                                       design_turbulence(design_conditions), tuple(weights))
+        self.schedule = schedule
+        #: What the controller is told of the turbulence (the schedule's gust model).
+        self.design: DesignTurbulence = schedule.gust.turbulence
         self.shape = RefShaper(g["tau_s"], g["max_rate_c"], dt_s)
         self._int_limit = 2.0
         self.speed = SpeedCommand(params, dt_s, target=self.schedule.ratios[1])
+        #: Whether the alpha limiter also guards the low side (:func:`alpha_floor`).
+        self.low_alpha_limit = bool(low_alpha_limit)
         self._gm = gm = self.schedule.gust
         self.state_dim = self._H + gm.n_delay + 1  # history w[k], ..., w[k - m - 1]
         self._model = get_model(params)
-        self._cov = turbulence_filter(params, DESIGN_TURBULENCE).p
-        self._tc = turbulence.turbulence_coefficients(params, DESIGN_TURBULENCE, dt_s)
+        self._cov = gm.p
+        self._tc = gm.coefficients
 
     def _w_measured(self, d):
         va = (1.0 + d["airspeed_error"]) * self.params.v_ref * self.params.v_n
@@ -597,18 +796,25 @@ class LQR(Controller):
         k = s.batch("gains", h, vr)
         u = u_t - np.einsum("nij,nj->ni", k, np.column_stack(parts))
         # Alpha limiter (max-select on the elevator): the nose-up command is capped by an
-        # alpha-hold loop at ALPHA_LIMIT, with the LQR's own pitch and pitch-rate gains
-        # acting on alpha - ALPHA_LIMIT in place of the pitch error.
+        # alpha-hold loop at alpha_limit, with the LQR's own pitch and pitch-rate gains
+        # acting on alpha - alpha_limit in place of the pitch error; likewise (min-select)
+        # the nose-down command by an alpha-hold loop at alpha_floor. (The LQR's pitch
+        # gain is negative, so the floor's elevator is always the larger: at most one acts.)
         xh = state[:, self._X]
         alpha = xh[:, 2] - xh[:, 1]
         a_lim = alpha_limit(self.params)
         de_prot = u_t[:, 1] - k[:, 1, 2] * (alpha - a_lim) - k[:, 1, 3] * xh[:, 3]
         limited = de_prot > u[:, 1]
         u[:, 1] = np.where(limited, de_prot, u[:, 1])
-        # Integral of the h/c error (per tau), clamped, and held while the alpha limiter
-        # flies (anti-windup).
         e = h - cmd
         hold = limited & (e < 0.0)
+        if self.low_alpha_limit:
+            de_floor = u_t[:, 1] - k[:, 1, 2] * (alpha - alpha_floor()) - k[:, 1, 3] * xh[:, 3]
+            floored = de_floor < u[:, 1]
+            u[:, 1] = np.where(floored, de_floor, u[:, 1])
+            hold |= floored & (e > 0.0)
+        # Integral of the h/c error (per tau), clamped, and held while an alpha limiter
+        # holds the climb or descent it asks for (anti-windup).
         xi = state[:, self._XI]
         xi = np.where(hold, xi, xi + e * self.dt_s / self.params.t_n)
         state[:, self._XI] = np.clip(xi, -self._int_limit, self._int_limit)
@@ -627,8 +833,15 @@ APPLICABLE: dict[str, tuple[str, ...]] = {
 }
 
 
-def make_controller(name: str, env: Any, **kwargs: Any) -> Controller:
-    """Build controller ``name`` for ``env`` (a single env or a vector env)."""
+def make_controller(name: str, env: Any, design: VehicleParams | None = None,
+                    **kwargs: Any) -> Controller:
+    """Build controller ``name`` for ``env`` (a single env or a vector env).
+
+    ``design``: the vehicle the controller's model (trims, the LQR's linearisation, the
+    filters) is built from; None: the env's constructor ``params`` (its nominal vehicle).
+    ``kwargs`` go to the constructor (e.g. ``gains``, ``speed_ratio``,
+    ``design_conditions``); see :meth:`Controller.from_env` for what is read off the env.
+    """
     if name not in CONTROLLERS:
         raise ValueError(f"controller must be one of {sorted(CONTROLLERS)}, got {name!r}")
-    return CONTROLLERS[name].from_env(env, **kwargs)
+    return CONTROLLERS[name].from_env(env, design=design, **kwargs)

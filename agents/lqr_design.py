@@ -8,9 +8,11 @@ augmented with
 
 * the integral of the height error ``xi' = h/c - h_ref/c = mu z - h_ref/c`` (zero
   steady-state error);
-* the envs' Dryden turbulence model (:func:`wig_gym.physics.turbulence.turbulence_filter` of
-  :data:`DESIGN_TURBULENCE`): filter state ``s = (s0, s1, s2 = w, s3)``, ``s <- Phi s +
-  F e``, ``u = c_u3 s3`` (m/s); ``alpha_gust_wing = w / V``, ``u_gust = u / v_n``;
+* the envs' Dryden turbulence model of the *design turbulence* (:class:`DesignTurbulence`,
+  :func:`design_turbulence`: the conditions the controller is built for), in the envs'
+  layout (:func:`wig_gym.physics.turbulence.filter_coefficients`): filter state ``s = (s0,
+  s1, s2 = w, s3)``, ``s <- Phi s + F e``, ``u = c_u3 s3`` (m/s); ``alpha_gust_wing = w /
+  V``, ``u_gust = u / v_n``;
 * the tail's delay line ``d_j = w[k - j]``, ``j = 1 .. m + 1`` (``alpha_gust_tail = ((1 -
   f) w[k - m] + f w[k - m - 1]) / V``, :func:`wig_gym.physics.gusts.tail_lag`).
 
@@ -19,16 +21,19 @@ The gust input is held over a step (as the envs do), so the plant is discretised
 
 **LQR** on the augmented state ``(x, xi, s, d)``: a discrete LQR (``solve_discrete_are``)
 with Bryson's rule weights, ``Q_ii = 1/x_i,max^2``, ``R_jj = 1/u_j,max^2``, maxima in
-:data:`BRYSON_MAX` (acceptable excursions, not tuned on any test episode), and no weight
-on the gust states (they are not controllable; the Riccati solution still gives them the
-optimal gust feed-forward gains).
+:data:`BRYSON_MAX` (acceptable excursions), times the multipliers of :data:`WEIGHT_KEYS`
+on five diagonal blocks (speed, attitude, height, height integral, throttle; 1 = Bryson's
+rule, the default; ``python -m agents.tune`` tunes them on the task's return), and no
+weight on the gust states (they are not controllable; the Riccati solution still gives
+them the optimal gust feed-forward gains).
 
 **Kalman filter** (steady state, ``solve_discrete_are`` on the dual) estimating ``(x, s)``
 from the measurements the observation gives, ``y = (v + u_gust, gamma, theta, q, h/c,
 w)``: pitot airspeed, the inertial attitude, rate and height, and the vane's gust angle
 times airspeed (``w = (alpha_vane - theta + gamma) V_air``). Process noise: the Dryden
-filter's own ``Q_d = F F^T`` on ``s`` (the design turbulence) plus :data:`MODEL_NOISE`
-on the plant states; measurement noise :data:`SENSOR_NOISE`. The inertial speed is the
+filter's own ``Q_d = F F^T`` on ``s`` (the design turbulence) plus
+:data:`MODEL_NOISE_FRACTION` of Bryson's maxima on the plant states; measurement noise
+:data:`SENSOR_NOISE_PHYS`. The inertial speed is the
 one plant state nothing measures: the filter separates it from the headwind gust by the
 model (the speed follows the modelled accelerations; the gust has the Dryden statistics).
 
@@ -36,14 +41,17 @@ Closed-loop check: :func:`closed_loop_matrix` is the linear plant + gust model +
 estimator + controller (every state, the estimator's included); its eigenvalues are in
 ``LQRSchedule.closed_loop_eigs``.
 
-**Gust-penetration speed** (:func:`penetration_speed`): the design is repeated at level
-trims faster than ``v_ref`` (:func:`trim_at_speed`); the stationary covariance of the
-linear closed loop in the design turbulence (:func:`closed_loop_covariance`) gives, by
-Rice's formula, the expected number of surface contacts of the trailing edge or the bow
-per episode (:func:`expected_contacts`); the penetration speed is the lowest on
-:data:`PENETRATION_GRID` at which that is at most :data:`PENETRATION_RISK` at the lowest
-design height. :class:`SpeedSchedule` holds the schedules at ``v_ref`` and at that
-speed.
+**Speed**: the design is made at level trims at ``speed_ratio * v_ref``
+(:func:`trim_at_speed`); :class:`SpeedSchedule` holds the schedules at ``v_ref`` (where
+episodes start) and at the cruise ratio the controller flies (a tuned entry of
+``agents/pid_gains.json``, :data:`DEFAULT_SPEED_RATIO` where the entry has none),
+:func:`schedule_cached` builds them once per (vehicle, step, ratio, turbulence, weights).
+
+Rice's formula on the linear closed loop (:func:`expected_contacts`) is kept as an
+analysis tool only: no controller's speed comes from it. (It chose the earlier
+"gust-penetration speed", 1.25 ``v_ref``, as the lowest speed with at most 1e-3 expected
+contacts per episode at 0.6 c; it expects about 1e-4 there, and 2.4 % of the episodes
+measured had one: it does not predict the nonlinear episodes.)
 """
 
 from __future__ import annotations
@@ -56,12 +64,21 @@ import numpy as np
 from scipy.linalg import expm, solve_discrete_are
 from scipy.optimize import root
 
+from wig_gym.envs.conditions import LADDER, Conditions, episode_conditions
 from wig_gym.physics import DEFAULT_DT_SECONDS, X113, VehicleParams, get_model, linearize, trim
 from wig_gym.physics import dynamics as _dyn
 from wig_gym.physics.backend import FLOAT
 from wig_gym.physics.gusts import tail_lag
+from wig_gym.physics.marine import marine_filter
 from wig_gym.physics.trim import Trim
-from wig_gym.physics.turbulence import turbulence_filter
+from wig_gym.physics.turbulence import (
+    LEVELS,
+    DrydenDiscrete,
+    TurbulenceCoefficients,
+    filter_coefficients,
+    span_m,
+    turbulence_filter,
+)
 
 #: Acceptable excursions for Bryson's rule: state (v, gamma, theta, q, h/c, int h/c dtau)
 #: and inputs (throttle, elevator rad). Height terms are in chords (converted to z inside).
@@ -76,9 +93,139 @@ BRYSON_MAX: dict[str, float] = {
     "elevator": math.radians(5.0),
 }
 
-#: Turbulence the Kalman filter's gust model and the LQR's feed-forward are designed for
-#: (a stated design parameter, the same whatever level the controller then flies in).
-DESIGN_TURBULENCE = "moderate"
+#: Height (chords) at which the design turbulence's Dryden parameters are taken where they
+#: depend on height (the marine surface layer: ``L_w = 0.7 z``, ``L_u`` and the span
+#: filter grow with it): 1 c, the middle of the tasks' target heights.
+DESIGN_HEIGHT_C = 1.0
+#: The floor of the design turbulence: conditions without turbulence (``gust_level``
+#: ``"none"``, or a marine rung without wind) are designed for the marine turbulence of
+#: this 10 m wind (m/s; Beaufort 1, light air: sigma_w 0.03 m/s, sigma_u 0.06 m/s at 1 c),
+#: so that the Kalman filter keeps a well-posed gust model (a zero-intensity model would
+#: freeze the gust estimates).
+DESIGN_FLOOR_U10_MPS = 1.0
+#: The cruise speed (over ``v_ref``) flown where a gains entry has none: the ratio the
+#: committed gains were tuned at (the earlier gust-penetration rule's 1.25 for X113).
+DEFAULT_SPEED_RATIO = 1.25
+#: The LQR's weight multipliers (on Bryson's rule, :data:`BRYSON_MAX`), in this order:
+#: ``Q`` of the speed, of the attitude block (gamma, theta, q), of the height, of the
+#: height-error integral, and ``R`` of the throttle (``R`` of the elevator stays 1: only
+#: the ratios matter).
+WEIGHT_KEYS: tuple[str, ...] = ("q_v", "q_attitude", "q_h", "q_int", "r_throttle")
+#: Bryson's rule itself (every multiplier 1): the weights where a gains entry has none.
+BRYSON_WEIGHTS: tuple[float, ...] = (1.0,) * len(WEIGHT_KEYS)
+
+
+@dataclass(frozen=True)
+class DesignTurbulence:
+    """The turbulence a controller is told about (its Kalman filter's gust model and
+    gust feed-forward, the PID's complementary-filter time constant).
+
+    ``model``: ``"marine"`` (the neutral marine surface layer of the 10 m wind
+    ``u10_mps``, :func:`wig_gym.physics.marine.marine_filter` at ``height_c`` chords, with
+    the envs' span filter) or ``"mil-f-8785c"`` (the envs' MIL-F-8785C filter of the rung
+    ``level``, :func:`wig_gym.physics.turbulence.turbulence_filter`: 10 ft scales, no height
+    dependence). ``level`` is the rung the conditions came from (for the record with the
+    marine model); ``floor`` marks the stand-in for conditions without turbulence
+    (:data:`DESIGN_FLOOR_U10_MPS`). Build one with :func:`design_turbulence`.
+    """
+
+    model: str
+    u10_mps: float = 0.0
+    level: str = "none"
+    height_c: float = DESIGN_HEIGHT_C
+    floor: bool = False
+
+    def __post_init__(self) -> None:
+        if self.model not in ("marine", "mil-f-8785c"):
+            raise ValueError(f"model must be 'marine' or 'mil-f-8785c', got {self.model!r}")
+        if self.model == "marine" and not self.u10_mps > 0.0:
+            raise ValueError("the marine design turbulence needs u10_mps > 0")
+        if self.model == "mil-f-8785c" and self.level not in LEVELS[1:]:
+            raise ValueError(f"the MIL-F-8785C design turbulence needs a level of "
+                             f"{LEVELS[1:]}, got {self.level!r}")
+
+    def filter(self, params: VehicleParams = X113,
+               dt_s: float = DEFAULT_DT_SECONDS) -> DrydenDiscrete:
+        """The Dryden filter the design uses (the envs' own, at the design height)."""
+        return _design_filter(self, params, dt_s)
+
+    def describe(self) -> dict[str, object]:
+        """A plain record of what the controller is told (for files and logs)."""
+        if self.model == "marine":
+            return {"turbulence_model": "marine", "u10_mps": self.u10_mps,
+                    "design_height_c": self.height_c, "from_level": self.level,
+                    "floor": self.floor}
+        return {"turbulence_model": "mil-f-8785c", "level": self.level,
+                "floor": self.floor}
+
+
+@lru_cache(maxsize=64)
+def _design_filter(t: DesignTurbulence, params: VehicleParams, dt_s: float) -> DrydenDiscrete:
+    if t.model == "mil-f-8785c":
+        return turbulence_filter(params, t.level, dt_s)
+    return marine_filter(float(t.u10_mps), t.height_c * params.chord,
+                         params.v_ref * params.v_n, dt_s, span_m(params))
+
+
+def _floor(level: str, height_c: float) -> DesignTurbulence:
+    return DesignTurbulence("marine", DESIGN_FLOOR_U10_MPS, level, height_c, floor=True)
+
+
+def design_turbulence(spec: object = None, height_c: float = DESIGN_HEIGHT_C
+                      ) -> DesignTurbulence:
+    """The :class:`DesignTurbulence` of ``spec``:
+
+    * a :class:`DesignTurbulence`: itself;
+    * ``None``: the default env's default conditions (WIGHeight-v0 at its rung
+      ``"moderate"``: marine turbulence of the Beaufort 4 wind, 6.7 m/s);
+    * a rung name of :data:`wig_gym.envs.conditions.LADDER` (``"light"``, ...): the
+      conditions of that rung (marine turbulence of its wind);
+    * a mapping of env keywords, ``{"gust_level": ..., **condition keys}`` (as passed to
+      ``gymnasium.make``; e.g. ``{"gust_level": "moderate", **LEGACY_0_1}`` for
+      MIL-F-8785C moderate; without ``gust_level``: ``"moderate"``);
+    * a pair ``(level, Conditions)`` (what :meth:`Controller.from_env` reads off an env's
+      engine).
+
+    The marine model gives its Dryden parameters at ``height_c`` chords; MIL-F-8785C's
+    are the envs' (10 ft scales); conditions without turbulence (``gust_level`` ``"none"``
+    or no wind with the marine model) give the floor (:data:`DESIGN_FLOOR_U10_MPS`).
+    """
+    if isinstance(spec, DesignTurbulence):
+        return spec
+    if spec is None:
+        spec = "moderate"
+    if isinstance(spec, str):
+        if spec not in LADDER:
+            raise ValueError(f"design conditions: a rung must be one of {list(LADDER)}, "
+                             f"got {spec!r}")
+        level, cond = spec, episode_conditions(spec, {})
+    elif isinstance(spec, tuple) and len(spec) == 2 and isinstance(spec[1], Conditions):
+        level, cond = spec
+    elif isinstance(spec, dict) or hasattr(spec, "items"):
+        values = dict(spec.items())  # type: ignore[attr-defined]
+        level = values.pop("gust_level", None) or "moderate"
+        if level not in LADDER:
+            raise ValueError(f"design conditions: gust_level must be one of {list(LADDER)}, "
+                             f"got {level!r}")
+        cond = episode_conditions(level, values, "design conditions: ")
+    else:
+        raise ValueError("design conditions must be a DesignTurbulence, a rung name, a "
+                         f"mapping of env keywords or (level, Conditions), got {spec!r}")
+    if level == "none":  # the envs draw no turbulence noise at this rung
+        return _floor(level, height_c)
+    if cond.turbulence_model == "mil-f-8785c":
+        return DesignTurbulence("mil-f-8785c", 0.0, level, height_c)
+    u10 = float(cond.u10_mps)
+    if u10 <= 0.0:
+        return _floor(level, height_c)
+    return DesignTurbulence("marine", u10, level, height_c)
+
+
+#: The design turbulence of the constructors without an env (:func:`design_turbulence`
+#: of None: WIGHeight-v0's default conditions).
+DEFAULT_DESIGN_TURBULENCE = design_turbulence(None)
+#: wig-gym 0.1's design (MIL-F-8785C moderate, whatever the conditions): for comparison.
+LEGACY_DESIGN_TURBULENCE = DesignTurbulence("mil-f-8785c", 0.0, "moderate")
 
 #: Measurement noise (standard deviations) of y = (v + u_gust, gamma, theta, q, h/c, w):
 #: representative sensor accuracies (pitot 0.05 m/s, attitude 0.05 deg, rate 0.1 deg/s,
@@ -102,19 +249,6 @@ SCHEDULE_HEIGHTS: np.ndarray = np.geomspace(0.08, 4.0, 25)
 
 #: Plant state dimension, integral, turbulence filter states.
 N_X, N_S = 5, 4
-
-
-#: Gust-penetration speed rule (:func:`penetration_speed`): the lowest speed (over
-#: ``v_ref``, on this grid) at which Rice's formula on the linear closed loop in the design
-#: turbulence expects at most PENETRATION_RISK surface contacts in one episode
-#: (PENETRATION_EPISODE_S) at the lowest design height (PENETRATION_HEIGHT_C, the bottom
-#: of WIGHeight-v0's target range). The risk is 1/50 of the 5 % the task allows: the
-#: linear Gaussian prediction is optimistic about the tails (saturation, the stall, the
-#: nonlinear lift); 1 % (1.15 v_ref) still had in-flight contacts on the tuning seeds.
-PENETRATION_GRID: tuple[float, ...] = tuple(np.round(np.arange(1.0, 1.401, 0.05), 2))
-PENETRATION_RISK = 1e-3
-PENETRATION_EPISODE_S = 60.0
-PENETRATION_HEIGHT_C = 0.6
 
 
 def trim_at_speed(h_over_c: float, params: VehicleParams = X113,
@@ -150,13 +284,19 @@ def trim_at_speed(h_over_c: float, params: VehicleParams = X113,
 
 @dataclass(frozen=True)
 class GustModel:
-    """The design turbulence model at the env step (physical m/s states)."""
+    """The design turbulence model at the env step (physical m/s states), in the envs'
+    four-slot layout (``w = s2``, ``u = cu3 s3``; :func:`wig_gym.physics.turbulence.
+    dryden_step`)."""
 
     phi: np.ndarray  # (4, 4)
     qd: np.ndarray  # (4, 4) = F F^T
     cu3: float  # u = cu3 * s3 (m/s)
     lag_m: int
     lag_f: float
+    p: np.ndarray  # (4, 4) stationary covariance of s
+    coefficients: TurbulenceCoefficients  # the same filter by name (dryden_step)
+    length_u_m: float  # the u scale length (m), for the PID's complementary filter
+    turbulence: DesignTurbulence
 
     @property
     def n_delay(self) -> int:
@@ -164,14 +304,28 @@ class GustModel:
         return self.lag_m + 1
 
 
-def gust_model(params: VehicleParams = X113, level: str = DESIGN_TURBULENCE) -> GustModel:
+def gust_model(params: VehicleParams = X113, turbulence: object = None,
+               dt_seconds: float = DEFAULT_DT_SECONDS) -> GustModel:
     """The design turbulence's discrete Dryden model and tail delay for the LQG
-    (``level`` defaults to the design level, moderate).
+    (``turbulence``: anything :func:`design_turbulence` takes; None: its default).
     """
-    d = turbulence_filter(params, level)
-    m, f = tail_lag(params, DEFAULT_DT_SECONDS)
-    return GustModel(phi=np.array(d.phi), qd=np.array(d.chol_qd @ d.chol_qd.T),
-                     cu3=float(d.c_u[3]), lag_m=m, lag_f=f)
+    return _gust_model(params, design_turbulence(turbulence), float(dt_seconds))
+
+
+@lru_cache(maxsize=64)
+def _gust_model(params: VehicleParams, t: DesignTurbulence, dt_seconds: float) -> GustModel:
+    d = t.filter(params, dt_seconds)
+    c = filter_coefficients(d)
+    phi = np.array([[c.p00, c.p01, 0.0, 0.0], [c.p10, c.p11, 0.0, 0.0],
+                    [c.p20, c.p21, c.p22, 0.0], [0.0, 0.0, 0.0, c.p33]])
+    f = np.array([[c.f00, 0.0, 0.0, 0.0], [c.f10, c.f11, 0.0, 0.0],
+                  [c.f20, c.f21, c.f22, 0.0], [0.0, 0.0, 0.0, c.f33]])
+    cp = np.array([[c.cp00, 0.0, 0.0, 0.0], [c.cp10, c.cp11, 0.0, 0.0],
+                   [c.cp20, c.cp21, c.cp22, 0.0], [0.0, 0.0, 0.0, c.cp33]])
+    m, lf = tail_lag(params, dt_seconds)
+    return GustModel(phi=phi, qd=f @ f.T, cu3=float(c.cu3), lag_m=m, lag_f=lf,
+                     p=cp @ cp.T, coefficients=c, length_u_m=float(d.scales.length_u),
+                     turbulence=t)
 
 
 def gust_matrix(t) -> np.ndarray:
@@ -203,13 +357,14 @@ class Discrete:
 
 
 def discretise(h_over_c: float, params: VehicleParams = X113,
-               dt_seconds: float = DEFAULT_DT_SECONDS, level: str = DESIGN_TURBULENCE,
+               dt_seconds: float = DEFAULT_DT_SECONDS, turbulence: object = None,
                speed_ratio: float = 1.0):
-    """``(trim, Discrete)`` at ``h_over_c``, level flight at ``speed_ratio * v_ref``."""
+    """``(trim, Discrete)`` at ``h_over_c``, level flight at ``speed_ratio * v_ref``, with
+    the gust model of ``turbulence`` (:func:`design_turbulence`)."""
     t = trim_at_speed(h_over_c, params, speed_ratio)
     a, b = linearize(t)
     g = gust_matrix(t)
-    gm = gust_model(params, level)
+    gm = gust_model(params, turbulence, dt_seconds)
     nd = gm.n_delay
     # Continuous (x, xi) with held (u, g): ZOH by the matrix exponential.
     nc = N_X + 1
@@ -261,13 +416,22 @@ def discretise(h_over_c: float, params: VehicleParams = X113,
     return t, Discrete(a=aa, b=ba, c=c, qn=qn, rn=np.diag(r_sd**2), gm=gm)
 
 
-def _weights(params: VehicleParams, n: int) -> tuple[np.ndarray, np.ndarray]:
+def lqr_weights(params: VehicleParams, n: int,
+                weights: tuple[float, ...] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``(Q, R)`` on the augmented state of size ``n``: Bryson's rule times the
+    multipliers ``weights`` (in the order of :data:`WEIGHT_KEYS`; None: all 1)."""
+    w = BRYSON_WEIGHTS if weights is None else tuple(float(x) for x in weights)
+    if len(w) != len(WEIGHT_KEYS) or not all(math.isfinite(x) and x > 0.0 for x in w):
+        raise ValueError(f"weights must be {len(WEIGHT_KEYS)} positive multipliers "
+                         f"{WEIGHT_KEYS}, got {weights!r}")
+    q_v, q_att, q_h, q_int, r_thr = w
     b = BRYSON_MAX
     xmax = np.array([b["v"], b["gamma"], b["theta"], b["q"], b["h"] / params.mu, b["int_h"]])
+    mult = np.array([q_v, q_att, q_att, q_att, q_h, q_int])
     q = np.zeros((n, n))
-    q[:6, :6] = np.diag(1.0 / xmax**2)
+    q[:6, :6] = np.diag(mult / xmax**2)
     umax = np.array([b["throttle"], b["elevator"]])
-    return q, np.diag(1.0 / umax**2)
+    return q, np.diag(np.array([r_thr, 1.0]) / umax**2)
 
 
 def estimator_model(dm: Discrete) -> tuple[np.ndarray, np.ndarray]:
@@ -326,19 +490,29 @@ def closed_loop_matrix(dm: Discrete, k: np.ndarray, lg: np.ndarray) -> np.ndarra
     return big
 
 
+@lru_cache(maxsize=2048)
+def _plant(h_over_c: float, params: VehicleParams, dt_seconds: float, t: DesignTurbulence,
+           speed_ratio: float):
+    """``(trim, Discrete, Kalman gain)`` at one design point (cached: the estimator does
+    not depend on the LQR's weights, so a weight change redoes only the regulator)."""
+    tr, dm = discretise(h_over_c, params, dt_seconds, t, speed_ratio)
+    return tr, dm, kalman_gain(dm)
+
+
 def design_point(h_over_c: float, params: VehicleParams = X113,
-                 dt_seconds: float = DEFAULT_DT_SECONDS, level: str = DESIGN_TURBULENCE,
-                 speed_ratio: float = 1.0):
+                 dt_seconds: float = DEFAULT_DT_SECONDS, turbulence: object = None,
+                 speed_ratio: float = 1.0, weights: tuple[float, ...] | None = None):
     """LQG at one height: ``(K, x_trim, u_trim, closed-loop eigenvalues, L)``.
 
-    ``K`` (2 x n) acts on ``(x - x_trim, xi, s, d)``; ``L`` (9x6) is the Kalman gain;
-    the eigenvalues are those of :func:`closed_loop_matrix`.
+    ``K`` (2 x n) acts on ``(x - x_trim, xi, s, d)``; ``L`` (9x6) is the Kalman gain of
+    the ``turbulence`` (:func:`design_turbulence`) gust model; the eigenvalues are those
+    of :func:`closed_loop_matrix`; ``weights`` as :func:`lqr_weights`.
     """
-    t, dm = discretise(h_over_c, params, dt_seconds, level, speed_ratio)
-    q, r = _weights(params, dm.a.shape[0])
+    t, dm, lg = _plant(float(h_over_c), params, float(dt_seconds),
+                       design_turbulence(turbulence), float(speed_ratio))
+    q, r = lqr_weights(params, dm.a.shape[0], weights)
     p = solve_discrete_are(dm.a, dm.b, q, r)
     k = np.linalg.solve(r + dm.b.T @ p @ dm.b, dm.b.T @ p @ dm.a)
-    lg = kalman_gain(dm)
     eig = np.linalg.eigvals(closed_loop_matrix(dm, k, lg))
     return k, np.array(t.state[:5]), np.array(t.control), eig, lg
 
@@ -385,10 +559,15 @@ class LQRSchedule:
 
 
 def design_schedule(params: VehicleParams = X113, heights: np.ndarray = SCHEDULE_HEIGHTS,
-                    dt_seconds: float = DEFAULT_DT_SECONDS,
-                    level: str = DESIGN_TURBULENCE, speed_ratio: float = 1.0) -> LQRSchedule:
-    """Design the gain schedule over ``heights`` (chords) at ``speed_ratio * v_ref``."""
-    rows = [design_point(float(h), params, dt_seconds, level, speed_ratio) for h in heights]
+                    dt_seconds: float = DEFAULT_DT_SECONDS, turbulence: object = None,
+                    speed_ratio: float = 1.0,
+                    weights: tuple[float, ...] | None = None) -> LQRSchedule:
+    """Design the gain schedule over ``heights`` (chords) at ``speed_ratio * v_ref`` for
+    the design turbulence ``turbulence`` (:func:`design_turbulence`) with the LQR
+    ``weights`` (:func:`lqr_weights`)."""
+    turbulence = design_turbulence(turbulence)
+    rows = [design_point(float(h), params, dt_seconds, turbulence, speed_ratio, weights)
+            for h in heights]
     return LQRSchedule(heights=np.asarray(heights, dtype=float),
                        gains=np.array([r[0] for r in rows]),
                        x_trim=np.array([r[1] for r in rows]),
@@ -396,7 +575,7 @@ def design_schedule(params: VehicleParams = X113, heights: np.ndarray = SCHEDULE
                        closed_loop_eigs=np.array([r[3] for r in rows]),
                        kalman=np.array([r[4] for r in rows]),
                        dt_tau=dt_seconds / params.t_n,
-                       gust=gust_model(params, level))
+                       gust=gust_model(params, turbulence, dt_seconds))
 
 
 def closed_loop_covariance(dm: Discrete, k: np.ndarray, lg: np.ndarray) -> tuple[np.ndarray,
@@ -418,17 +597,25 @@ def closed_loop_covariance(dm: Discrete, k: np.ndarray, lg: np.ndarray) -> tuple
 
 
 def expected_contacts(h_over_c: float, params: VehicleParams = X113,
-                      dt_seconds: float = DEFAULT_DT_SECONDS, level: str = DESIGN_TURBULENCE,
-                      speed_ratio: float = 1.0, duration_s: float = PENETRATION_EPISODE_S,
-                      nose_c: float | None = None) -> float:
+                      dt_seconds: float = DEFAULT_DT_SECONDS, turbulence: object = None,
+                      speed_ratio: float = 1.0, duration_s: float = 60.0,
+                      nose_c: float | None = None,
+                      weights: tuple[float, ...] | None = None) -> float:
     """Rice's formula on the linear closed loop: the expected number of times in
     ``duration_s`` that the trailing edge or the bow (the craft's lowest points) goes
-    down through the surface, holding ``h_over_c`` in the design turbulence."""
+    down through the surface, holding ``h_over_c`` in the design turbulence.
+
+    An analysis tool only (no controller's speed or gain comes from it): the linear
+    Gaussian prediction is far too optimistic about the nonlinear episodes' tails
+    (about 1e-4 contacts per episode predicted at 1.25 ``v_ref`` and 0.6 c in
+    MIL-F-8785C moderate turbulence, against 2.4 % of the episodes measured).
+    """
     from wig_gym.envs.constants import NOSE_AHEAD_OF_CG_OVER_C
 
     nose = NOSE_AHEAD_OF_CG_OVER_C if nose_c is None else nose_c
-    t, dm = discretise(h_over_c, params, dt_seconds, level, speed_ratio)
-    k, _, _, _, lg = design_point(h_over_c, params, dt_seconds, level, speed_ratio)
+    t, dm = discretise(h_over_c, params, dt_seconds, turbulence, speed_ratio)
+    k, _, _, _, lg = design_point(h_over_c, params, dt_seconds, turbulence, speed_ratio,
+                                  weights)
     a, p = closed_loop_covariance(dm, k, lg)
     total = 0.0
     points = _dyn.lowest_points(FLOAT, h_over_c, t.theta, params.cg_to_trailing_edge_over_c,
@@ -443,21 +630,10 @@ def expected_contacts(h_over_c: float, params: VehicleParams = X113,
     return total
 
 
-@lru_cache(maxsize=16)
-def penetration_speed(params: VehicleParams = X113, dt_seconds: float = DEFAULT_DT_SECONDS,
-                      level: str = DESIGN_TURBULENCE) -> float:
-    """The gust-penetration speed ratio by the rule of :data:`PENETRATION_GRID`."""
-    for r in PENETRATION_GRID:
-        if expected_contacts(PENETRATION_HEIGHT_C, params, dt_seconds, level,
-                             r) <= PENETRATION_RISK:
-            return float(r)
-    return float(PENETRATION_GRID[-1])
-
-
 @dataclass(frozen=True)
 class SpeedSchedule:
-    """LQG schedules at ``v_ref`` (where episodes start trimmed) and at the penetration
-    speed; quantities blend linearly in the speed command between them."""
+    """LQG schedules at ``v_ref`` (where episodes start trimmed) and at the cruise speed
+    flown; quantities blend linearly in the speed command between them."""
 
     ratios: tuple[float, float]
     schedules: tuple[LQRSchedule, LQRSchedule]
@@ -503,12 +679,31 @@ class SpeedSchedule:
         return out
 
 
-@lru_cache(maxsize=16)
-def schedule_cached(params: VehicleParams, dt_s: float) -> SpeedSchedule:
-    """The LQR's two-speed schedule for a vehicle and step (``v_ref`` and the
-    gust-penetration speed of :func:`penetration_speed`), built once per argument pair.
+def schedule_cached(params: VehicleParams, dt_s: float,
+                    speed_ratio: float = DEFAULT_SPEED_RATIO, turbulence: object = None,
+                    weights: tuple[float, ...] | None = None) -> SpeedSchedule:
+    """The LQR's two-speed schedule for a vehicle and step: at ``v_ref`` and at the cruise
+    ratio ``speed_ratio`` flown, for the design ``turbulence`` (:func:`design_turbulence`)
+    and the LQR ``weights`` (:func:`lqr_weights`); built once per distinct argument set
+    (each schedule costs about a second: 25 design points).
     """
-    r = penetration_speed(params, dt_s)
-    return SpeedSchedule(ratios=(1.0, r),
-                         schedules=(design_schedule(params, dt_seconds=dt_s),
-                                    design_schedule(params, dt_seconds=dt_s, speed_ratio=r)))
+    w = BRYSON_WEIGHTS if weights is None else tuple(float(x) for x in weights)
+    return _schedule_cached(params, float(dt_s), float(speed_ratio),
+                            design_turbulence(turbulence), w)
+
+
+@lru_cache(maxsize=32)
+def _schedule_cached(params: VehicleParams, dt_s: float, speed_ratio: float,
+                     turbulence: DesignTurbulence, weights: tuple[float, ...]
+                     ) -> SpeedSchedule:
+    slow = _single_schedule(params, dt_s, 1.0, turbulence, weights)
+    fast = slow if speed_ratio == 1.0 else _single_schedule(params, dt_s, speed_ratio,
+                                                           turbulence, weights)
+    return SpeedSchedule(ratios=(1.0, speed_ratio), schedules=(slow, fast))
+
+
+@lru_cache(maxsize=32)
+def _single_schedule(params: VehicleParams, dt_s: float, speed_ratio: float,
+                     turbulence: DesignTurbulence, weights: tuple[float, ...]) -> LQRSchedule:
+    return design_schedule(params, dt_seconds=dt_s, turbulence=turbulence,
+                           speed_ratio=speed_ratio, weights=weights)
