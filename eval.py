@@ -1,11 +1,25 @@
 """Evaluate every shipped controller on every task: ``python eval.py [--quick]``.
 
-Prints the results table and writes ``results.csv``, ``results.md``, ``results.json``
-(provenance: versions, revision, env kwargs) and PNG plots to
-``--out`` (default ``out/eval``; ``out/eval-quick`` with ``--quick``, so a quick look never
-overwrites the full run). See ``agents/evaluation.py`` for the test set. A base install
-evaluates the classical controllers; PPO policies and the progress bar need the ``train``
-extra (a missing one is named).
+Flies every classical controller and shipped policy through every row of each task (each
+rung of the conditions ladder; at the task's default rung also perturbed vehicles and
+discrete gusts at unannounced times; ``agents/evaluation.py``) with batched rollouts,
+``--episodes`` (default 300) seeded episodes per row, and writes to ``--out`` (default
+``out/eval``; ``out/eval-quick`` with ``--quick``, so a quick look never overwrites the
+full run):
+
+* ``episodes.csv.gz``: the raw results, one line per episode;
+* ``meta.json``: the command line, the seeds rule, versions, code revision, env kwargs,
+  the rows' definitions and the wall time;
+* ``results.md`` and ``img/results/*.png``: the report, built from those two files only
+  (``python -m agents.report OUT`` rebuilds it; ``docs/evaluation.md``).
+
+``--quick``: 5 episodes per row at each task's default rung only (no stress rows unless
+``--stress``), in seconds. A base install evaluates the classical controllers; PPO
+policies and the progress bar need the ``train`` extra (a missing one is named).
+
+The committed run is ``results/eval/`` (``python eval.py --out results/eval``, then
+``python -m agents.report results/eval --out docs/results.md``); CI reruns its classical
+rows with ``python -m agents.report check results/eval``.
 
 ``python eval.py --sweep RESULTS_DIR [--episodes 5] [--levels ...]`` instead evaluates every
 trial of a Ray Tune sweep (``train.py sweep``) and writes IQMs with stratified-bootstrap
@@ -20,28 +34,47 @@ SB3 zips and ``*_vecnormalize.pkl`` files, which can run code (README: Security)
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 import time
 from pathlib import Path
 
-from agents.evaluation import ENV_IDS, LEVELS, evaluate, plot, write_tables
+from agents.evaluation import (
+    DEFAULT_EPISODES,
+    ENV_IDS,
+    LEVELS,
+    QUICK_EPISODES,
+    make_meta,
+    plan,
+    run_jobs,
+    write_raw,
+)
 from agents.policy_io import PolicyFileError, UnsafeFileError
 from wig_gym.extras import exit_if_missing_extra, have
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true",
-                        help="5 episodes at one gust level per task (well under a minute)")
+                        help=f"{QUICK_EPISODES} episodes per row at each task's default rung "
+                             "only (seconds)")
     parser.add_argument("--envs", nargs="+", default=list(ENV_IDS), choices=ENV_IDS)
     parser.add_argument("--controllers", nargs="+", default=None,
                         help="controller names (open_loop, autothrottle, pid, pid_throttle, "
                              "lqr, or a shipped policy's algorithm name)")
-    parser.add_argument("--levels", nargs="+", default=None, choices=LEVELS)
-    parser.add_argument("--episodes", type=int, default=None)
+    parser.add_argument("--levels", nargs="+", default=None, choices=LEVELS,
+                        help="the rungs (default: all; with --quick each task's default)")
+    parser.add_argument("--episodes", type=int, default=None,
+                        help=f"episodes per row (default {DEFAULT_EPISODES}, "
+                             f"{QUICK_EPISODES} with --quick)")
+    parser.add_argument("--stress", action=argparse.BooleanOptionalAction, default=None,
+                        help="the perturbed-vehicle and gust rows at the default rung "
+                             "(default: on, off with --quick)")
     parser.add_argument("--out", type=Path, default=None,
                         help="output folder (default out/eval, out/eval-quick with --quick, "
                              "or RESULTS_DIR/eval with --sweep)")
+    parser.add_argument("--no-figures", action="store_true", help="no report PNGs")
     parser.add_argument("--no-progress", action="store_true")
     parser.add_argument("--sweep", type=Path, default=None, metavar="RESULTS_DIR",
                         help="aggregate a train.py sweep: evaluate each trial's final policy "
@@ -57,25 +90,38 @@ def main(argv: list[str] | None = None) -> int:
               "code they contain", file=sys.stderr)
     if args.sweep is not None:
         return sweep_eval(args, parser)
+    from agents import report
+
     args.out = args.out or Path("out/eval-quick" if args.quick else "out/eval")
     if not args.no_progress and not have("tqdm"):
         print("(no progress bar: tqdm comes with the 'train' extra)", file=sys.stderr)
         args.no_progress = True
-    levels = args.levels or (["light"] if args.quick else list(LEVELS))
-    n = args.episodes or (5 if args.quick else 50)
+    n = args.episodes or (QUICK_EPISODES if args.quick else DEFAULT_EPISODES)
     if n < 1:
         parser.error("--episodes must be >= 1")
+    stress = (not args.quick) if args.stress is None else args.stress
+    command = shlex.join(["python", "eval.py", *(sys.argv[1:] if argv is None else argv)])
     t0 = time.time()
     try:
-        results, traces = evaluate(args.envs, args.controllers, levels, n,
-                                   progress=not args.no_progress,
-                                   allow_pickle=args.allow_pickle)
+        jobs = plan(args.envs, args.controllers, args.levels, stress=stress,
+                    default_only=args.quick and args.levels is None)
+    except ValueError as e:  # e.g. a controller that flies none of the tasks
+        parser.error(str(e))
+    try:
+        rows = run_jobs(jobs, n, progress=not args.no_progress, allow_pickle=args.allow_pickle)
     except (UnsafeFileError, PolicyFileError) as e:
         parser.error(str(e))
-    csv_path, md_path = write_tables(results, args.out)
-    plots = plot(results, traces, args.out)
-    print(md_path.read_text())
-    print(f"wrote {csv_path}, {md_path} and {len(plots)} plots in {time.time() - t0:.0f} s")
+    write_raw(rows, args.out, make_meta(args.envs, n, jobs, time.time() - t0, command))
+    paths = report.build(args.out, figures=not args.no_figures)
+    text = paths[0].read_text()
+    if args.quick:
+        print(text[text.index("## "):text.index("## Summary tables")])
+    else:
+        print("\n".join(line for line in text.splitlines()
+                        if line.startswith(("## ", "* "))))
+    print(f"{len(jobs)} rows x {n} episodes in {time.time() - t0:.0f} s; wrote "
+          f"{args.out / 'episodes.csv.gz'}, {args.out / 'meta.json'}, "
+          + ", ".join(str(p) for p in paths))
     return 0
 
 

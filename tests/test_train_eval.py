@@ -78,14 +78,30 @@ def test_test_seeds_are_disjoint_across_levels():
 
 
 def test_eval_quick_end_to_end(tmp_path):
+    import gzip
+
     out = tmp_path / "eval"
     r = subprocess.run([sys.executable, str(ROOT / "eval.py"), "--quick", "--no-progress",
                         "--episodes", "2", "--out", str(out)], capture_output=True, text=True,
                        timeout=300, cwd=ROOT)
     assert r.returncode == 0, r.stderr
-    assert (out / "results.csv").is_file() and (out / "results.md").is_file()
-    assert len(list(out.glob("*.png"))) >= 4
-    assert "WIGFlare-v0" in r.stdout and "| pid |" in r.stdout
+    assert (out / "episodes.csv.gz").is_file() and (out / "results.md").is_file()
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["episodes_per_row"] == 2 and meta["command"].startswith("python eval.py --quick")
+    assert meta["versions"]["wig-gym"] and "env_kwargs" in meta and meta["wall_time_s"] >= 0
+    with gzip.open(out / "episodes.csv.gz", "rt") as f:
+        lines = f.read().splitlines()
+    assert lines[0].startswith("env_id,controller,controller_kind,row,kind,gust_level")
+    # The default rung only: 4 + 4 + 2 classical controllers and 3 policies, 2 episodes each.
+    assert len(lines) == 1 + 2 * meta["rows"] and meta["rows"] == 13
+    assert len(list((out / "img" / "results").glob("*.png"))) == 3
+    assert "WIGFlare-v0" in r.stdout and "| `pid` |" in r.stdout
+    for column in ("success [95% CI]", "early ends [95% CI]", "CVaR10", "cost", "by cause"):
+        assert column in r.stdout
+    # The report is what agents.report makes from the raw files.
+    from agents import report
+
+    assert (out / "results.md").read_text() == report.render(report.Report.load(out))
 
 
 def test_rl_zoo3_trains_with_our_hyperparameters(tmp_path):
