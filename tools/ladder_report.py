@@ -9,7 +9,8 @@
 (:mod:`wig_gym.envs.conditions`); ``tests/test_ladder_report.py`` checks that the
 committed page is what ``table`` makes.
 
-Seeds: rung ``k`` (index in ``LEVELS``), episode ``i``: ``700_000 + 10_000 k + i``, inside
+Seeds: rung ``k`` (index in ``LEVELS``, the ladder's seven rungs), episode ``i``:
+``700_000 + 10_000 k + i``, inside
 the tuning range (500,000-999,999), disjoint from the test seeds of ``eval.py``
 (1,000,000+). The figures are information about the rungs (how hard each is for the
 baselines as they were tuned), not a tuning target.
@@ -39,7 +40,8 @@ from wig_gym.physics import VehicleParams, marine  # noqa: E402
 OUT = ROOT / "results" / "ladder"
 DOC = ROOT / "docs" / "conditions.md"
 IDS = ("WIGHeight-v0", "WIGFlare-v0", "WIGThrustAltitude-v0")
-LEVELS = ("none", "light", "moderate", "severe")
+#: The rungs (all seven for the ladder; MIL-F-8785C has the first four).
+LEVELS = cnd.RUNGS
 N = 300
 SEED_BASE = 700_000
 #: The rungs flown in each turbulence model: the ladder (its defaults) and, for
@@ -62,7 +64,7 @@ def run() -> None:
     for env_id in IDS:
         probe = gym.make(env_id)
         for model, kw in MODELS.items():
-            for level in LEVELS:
+            for level in LEVELS if model == "ladder" else cnd.MIL_LEVELS:
                 for name in APPLICABLE[env_id]:
                     ctl = make_controller(name, probe)
                     out = run_batch(env_id, ctl, seeds(level), N, gust_level=level, **kw)
@@ -83,7 +85,7 @@ def run() -> None:
                          text=True, cwd=ROOT).stdout.strip()
     meta = {"command": "python tools/ladder_report.py run", "version": wig_gym.__version__,
             "revision": rev, "episodes_per_row": N, "seed_base": SEED_BASE,
-            "seeds": "700000 + 10000 k + i (k: rung index in none/light/moderate/severe)",
+            "seeds": "700000 + 10000 k + i (k: rung index in " + "/".join(LEVELS) + ")",
             "wall_time_s": round(time.time() - t0, 1)}
     (OUT / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
 
@@ -147,12 +149,12 @@ def table() -> str:
         "",
         f"{meta['episodes_per_row']} episodes per row on tuning seeds",
         f"({meta['seeds']}),",
-        "the baselines as shipped (tuned in wig-gym 0.1's conditions): the share of episodes",
-        "that end early (surface contact, stall or envelope), with its 95 % Wilson interval,",
-        "and the share of contacts. `ladder` is the rung as defined above; `mil-0.1` the",
-        "same level in wig-gym 0.1's conditions. Information about the rungs, not a",
-        "verdict: choosing each task's default rung and recalibrating success belongs to",
-        "the issue \"Tasks that can't be gamed\".",
+        "the baselines as shipped (`agents/pid_gains.json`, tuned on each task's reward at",
+        "its default rung): the share of episodes that end early (surface contact, stall or",
+        "envelope), with its 95 % Wilson interval, and the share of contacts. `ladder` is",
+        "the rung as defined above; `mil-0.1` the same level in wig-gym 0.1's conditions",
+        "(MIL-F-8785C has no rung above `severe`). Information about the rungs; each",
+        "task's default rung is chosen by `tools/choose_defaults.py` (`docs/results.md`).",
         "",
     ]
     for env_id in IDS:
@@ -166,6 +168,9 @@ def table() -> str:
                 for level in LEVELS:
                     g = groups.get((env_id, model, name, level), [])
                     n = len(g)
+                    if n == 0:  # MIL-F-8785C has no rung above "severe"
+                        cells.append("-")
+                        continue
                     k = sum(int(r["terminated"]) for r in g)
                     c = sum(int(r["contact"]) for r in g)
                     lo, hi = wilson(k, n)

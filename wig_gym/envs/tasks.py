@@ -522,7 +522,9 @@ class HeightTask(Task):
     env_id = "WIGHeight-v0"
     kernel_name = "height"
     h_max_c = 4.0
-    default_gust_level = "moderate"
+    # Chosen on tuning seeds by tools/choose_defaults.py (the mildest rung where the best
+    # parity-tuned baseline succeeds in 20-90 % with few early ends; docs/results.md).
+    default_gust_level = "near_gale"
     #: Height error (chords) at which the tracking reward has fallen to 1/2.
     HEIGHT_SCALE_C = 0.1
 
@@ -601,9 +603,8 @@ class FlareTask(Task):
     env_id = "WIGFlare-v0"
     kernel_name = "flare"
     h_max_c = 7.0
-    # Light: at moderate the MIL-F-8785C headwind turbulence near the surface (sigma_u
-    # about 3 m/s, 12 % lift swings) makes a 0.2-chord capture a lottery.
-    default_gust_level = "light"
+    # Chosen on tuning seeds by tools/choose_defaults.py (as WIGHeight-v0's).
+    default_gust_level = "severe"
     #: Height error (chords) at which the tracking reward ``1/(1 + |e|/s)`` is 1/2.
     HEIGHT_SCALE_C = 0.2
     #: Below ``NEAR_C`` chords above the target, sink beyond the capture limit is
