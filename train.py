@@ -89,7 +89,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-progress", action="store_true")
     parser.add_argument("--no-tensorboard", action="store_true")
     parser.add_argument("--gust-level", default=None,
-                        choices=("none", "light", "moderate", "severe"))
+                        choices=("none", "light", "moderate", "severe", "strong", "near_gale",
+                                 "gale", "strong_gale"),
+                        help="the conditions rung (default: the task's own default rung)")
     parser.add_argument("--export", type=Path, default=None,
                         help="also copy the final policy (and VecNormalize stats) here as "
                              "<env>_<algo>.json/.npz, the layout eval.py loads")

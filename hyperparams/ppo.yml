@@ -1,6 +1,6 @@
 # rl-baselines3-zoo format: python -m rl_zoo3.train --algo ppo --env WIGHeight-v0 --gym-packages wig_gym
 WIGHeight-v0: &wig_ppo
-  n_timesteps: 300000
+  n_timesteps: 1000000  # the budget the shipped policies used (agents/pretrained)
   policy: MlpPolicy
   n_envs: 16
   normalize: true

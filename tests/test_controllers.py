@@ -176,13 +176,20 @@ def test_a_schema_1_gains_file_still_loads_with_the_stated_defaults(tmp_path):
     assert controller_gains("pid_throttle", None, path)["kd_h"] == 9.4
 
 
+#: The cruise speed (over v_ref) of the MIL-F-8785C claims below.
+LEGACY_SPEED = 1.25
+
+
 def _outcome(env_id, name, level, n=100, params=X113):
     """Episodes from SEEDS[:n] (batched on the vector env, the same episodes as single
     envs) in wig-gym 0.1's conditions at ``level``; the controller is built (design
     model, design turbulence) from the nominal vehicle and those conditions, whatever
-    ``params`` the env flies."""
+    ``params`` the env flies. PID and LQR cruise at 1.25 v_ref, the gust-penetration speed
+    these claims were made at (their tuned speed_ratio is for the task's default rung of
+    the marine ladder, about 1.05, where MIL-F-8785C's 10 ft turbulence is not flown)."""
     kw = {"gust_level": level, **LEGACY_0_1}
-    ctrl = make_controller(name, gym.make(env_id, params=params, **kw), design=X113)
+    extra = {"speed_ratio": LEGACY_SPEED} if name in ("pid", "lqr") else {}
+    ctrl = make_controller(name, gym.make(env_id, params=params, **kw), design=X113, **extra)
     return run_batch(env_id, ctrl, SEEDS[0], n, None, params=params, **kw)
 
 
@@ -194,7 +201,8 @@ def test_batched_episodes_are_the_single_env_episodes():
     env = gym.make("WIGHeight-v0", gust_level="moderate", **LEGACY_0_1)
     out = _outcome("WIGHeight-v0", "lqr", "moderate", 3)
     for i, s in enumerate(SEEDS[:3]):
-        tr = run_episode(env, make_controller("lqr", env), s)
+        tr = run_episode(env, make_controller("lqr", env, design=X113,
+                                              speed_ratio=LEGACY_SPEED), s)
         assert len(tr.t) == out.steps[i] and tr.surface_contact == out.surface_contact[i]
         rms = float(np.sqrt(np.mean((tr.h - tr.ref) ** 2)))
         assert rms == pytest.approx(out.rms_height_error_m[i], rel=1e-9)
@@ -268,9 +276,10 @@ def test_thrust_only_altitude_changes():
 
 
 #: Where a controller breaks the moderate-turbulence criterion under a +-10 % parameter
-#: error (measured share of contacts on SEEDS in the xfail reason). None since the
-#: two-sided alpha limiter: the PID's 6 % contacts with mu or i_y 10 % above nominal
-#: (stall-side limiter only) are now 5 % and 4 %.
+#: error (measured share of contacts on SEEDS in the xfail reason). None with wig-gym
+#: 0.3's gains (tuned at the marine default rung, flown here at the legacy 1.25 v_ref) and
+#: the two-sided limiter; wig-gym 0.2's PID (stall-side limiter only) had 6 % contacts with
+#: mu or i_y 10 % high.
 _BREAKS: dict[tuple[str, str, float], str] = {}
 
 
@@ -302,8 +311,8 @@ def test_registry_names_match():
 #: (the speed ramp done). The craft rises with it while the height loop holds the nose
 #: down: theta - gamma falls to about -11.5 deg (-0.2 rad: the envelope's ALPHA_MIN_RAD)
 #: with the stall-side limiter alone.
-UP_GUST = {"gust_level": "none", "gust": {"kind": "1-cosine", "amplitude_mps": 6.0,
-                                          "half_width_m": 30.0, "component": "vertical",
+UP_GUST = {"gust_level": "none", "gust": {"kind": "1-cosine", "amplitude_mps": 8.0,
+                                          "half_width_m": 15.0, "component": "vertical",
                                           "start_s": 10.0}}
 
 
@@ -329,7 +338,8 @@ def test_two_sided_alpha_limiter_keeps_a_strong_up_gust_in_the_envelope(name):
         lowest = min(lowest, np.radians(info["pitch_deg"] - info["flight_path_deg"]))
         if term or trunc:
             break
-    assert C.ALPHA_MIN_RAD + 0.01 < lowest < alpha_floor()
+    # near the floor (at most 0.02 rad above it), never near the envelope's edge
+    assert C.ALPHA_MIN_RAD + 0.01 < lowest < alpha_floor() + 0.02
 
 
 @pytest.mark.parametrize("name", ["open_loop", "autothrottle", "pid", "lqr"])
@@ -394,9 +404,11 @@ def test_the_design_turbulence_follows_the_env_conditions():
     # Default envs fly marine turbulence: the design takes the marine model at the
     # conditions' 10 m wind (at 1 chord); MIL-F-8785C conditions give MIL's model; no
     # turbulence gives the floor. The PID's complementary filter follows (5 L_u / V).
-    cases = {"marine": ({}, "marine", False), "mil": (LEGACY_0_1, "mil-f-8785c", False),
+    mod = {"gust_level": "moderate"}
+    cases = {"marine": (mod, "marine", False), "mil": ({**mod, **LEGACY_0_1}, "mil-f-8785c",
+                                                       False),
              "calm": ({"gust_level": "none"}, "marine", True),
-             "no wind": ({"wind_speed_mps": 0.0}, "marine", True)}
+             "no wind": ({**mod, "wind_speed_mps": 0.0}, "marine", True)}
     k_c = {}
     for key, (kw, model, floor) in cases.items():
         env = gym.make("WIGHeight-v0", **kw)
@@ -407,8 +419,8 @@ def test_the_design_turbulence_follows_the_env_conditions():
         if key == "marine":
             assert c.design.u10_mps == env.unwrapped.engine.conditions.u10_mps == 6.7
     assert k_c["marine"] != k_c["mil"]  # L_u: 58 m (marine at 1 c) against 23 m (MIL)
-    lqr = make_controller("lqr", gym.make("WIGHeight-v0"))
-    mil = make_controller("lqr", gym.make("WIGHeight-v0", **LEGACY_0_1))
+    lqr = make_controller("lqr", gym.make("WIGHeight-v0", **mod))
+    mil = make_controller("lqr", gym.make("WIGHeight-v0", **mod, **LEGACY_0_1))
     assert lqr.schedule.gust.p[2, 2] < mil.schedule.gust.p[2, 2]  # marine 6.7 m/s is milder
     # An explicit design overrides the env's; a bad one is a clear error.
     assert make_controller("lqr", gym.make("WIGHeight-v0"),

@@ -690,3 +690,34 @@ def test_airspeed_and_alpha_are_air_data():
             assert alpha == pytest.approx(vane, abs=2e-6)
             if level == "none":
                 assert info["gust_u_mps"] == 0.0
+
+
+def test_thrust_altitude_pitch_damper_moves_the_elevator_with_the_pitch_rate():
+    """Off (the default, Fig. 3b) the elevator stays at its trim; with ``pitch_damper_s``
+    it is ``de_trim + k_q q`` over each step, with q the pitch rate at the step's start
+    (docs/envs.md), clipped to the elevator limit."""
+    off = make("WIGThrustAltitude-v0", gust_level="light")
+    _, info = off.reset(seed=4)
+    de0 = info["elevator_deg"]
+    for _ in range(30):
+        _, _, _, _, info = off.step(np.array([0.2], np.float32))
+        assert info["elevator_deg"] == de0
+    k = 0.8
+    on = make("WIGThrustAltitude-v0", gust_level="light", pitch_damper_s=k)
+    _, info = on.reset(seed=4)
+    assert info["elevator_deg"] == de0
+    moved = 0.0
+    for _ in range(30):
+        q = math.radians(info["pitch_rate_dps"])
+        _, _, _, _, info = on.step(np.array([0.2], np.float32))
+        want = min(max(math.radians(de0) + k * q, -ELEV_LIM), ELEV_LIM)
+        assert math.radians(info["elevator_deg"]) == pytest.approx(want, abs=1e-12)
+        moved = max(moved, abs(info["elevator_deg"] - de0))
+    assert moved > 0.05  # degrees: the damper acted
+
+
+def test_thrust_altitude_pitch_damper_checks_its_gain():
+    with pytest.raises(ValueError, match="pitch_damper_s"):
+        make("WIGThrustAltitude-v0", pitch_damper_s=-0.1)
+    with pytest.raises(ValueError, match="pitch_damper_s"):
+        make("WIGThrustAltitude-v0", pitch_damper_s=float("nan"))

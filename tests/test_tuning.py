@@ -59,8 +59,9 @@ def test_quick_tuning_records_the_protocol(quick_runs):
             if n != "open_loop"}
     got = {(task, n) for task, entries in data["controllers"].items() for n in entries}
     assert got == want
-    default_level = {"WIGHeight-v0": "moderate", "WIGFlare-v0": "light",
-                     "WIGThrustAltitude-v0": "none"}
+    from wig_gym.envs import ENV_CLASSES
+
+    default_level = {e: ENV_CLASSES[e].task_class.default_gust_level for e in APPLICABLE}
     for task, entries in data["controllers"].items():
         for name, entry in entries.items():
             t = entry["tuning"]

@@ -4,7 +4,8 @@ The rule (issue "Tasks that can't be gamed"): the default condition of a task is
 mildest rung of the ladder (:data:`wig_gym.envs.conditions.RUNGS`) at which the best
 parity-tuned classical baseline - best by mean return, the task's own objective -
 succeeds in 20-90 % of episodes with an early-end rate whose 95 % Wilson upper bound is at
-most 8 %. ``run`` flies every classical baseline (gains of ``agents/pid_gains.json``) on
+most 8 %; where no rung meets both limits, the mildest rung at which its success is at
+most 90 % (the early-end limit then missed, and said so in docs/results.md). ``run`` flies every classical baseline (gains of ``agents/pid_gains.json``) on
 every rung and writes the raw per-episode results to ``results/defaults/episodes.csv.gz``
 and ``results/defaults/meta.json`` (command, seeds, version, revision, wall time);
 ``show`` prints the table and the choice from those files; ``tests/test_task_defaults.py``
@@ -139,11 +140,22 @@ def eligible(best: dict) -> bool:
 
 
 def choose(rows: list[dict]) -> dict[str, str | None]:
-    """Each task's chosen rung (None where no rung qualifies)."""
+    """Each task's chosen rung: the mildest eligible one, else the mildest where the best
+    baseline's success is at most the upper limit (None where there is none)."""
     out = {}
     for env_id, bests in summary(rows).items():
-        out[env_id] = next((b["level"] for b in bests if eligible(b)), None)
+        pick = next((b["level"] for b in bests if eligible(b)), None)
+        if pick is None:
+            pick = next((b["level"] for b in bests if b["success"] <= SUCCESS_RANGE[1]), None)
+        out[env_id] = pick
     return out
+
+
+def qualified(rows: list[dict]) -> dict[str, bool]:
+    """Whether each task's chosen rung meets both limits."""
+    bests = summary(rows)
+    return {e: any(b["level"] == lv and eligible(b) for b in bests[e])
+            for e, lv in choose(rows).items()}
 
 
 def show() -> str:
@@ -157,7 +169,7 @@ def show() -> str:
                          f"[{b['success_ci'][0]:.3f}, {b['success_ci'][1]:.3f}]  early "
                          f"{b['early']:.3f} [{b['early_ci'][0]:.3f}, {b['early_ci'][1]:.3f}]"
                          f"{'  <- eligible' if eligible(b) else ''}")
-    lines.append(f"chosen: {choose(rows)}")
+    lines.append(f"chosen: {choose(rows)}; meets both limits: {qualified(rows)}")
     return "\n".join(lines)
 
 

@@ -56,11 +56,11 @@ LEGACY_0_1: dict[str, Any] = {"turbulence_model": "mil-f-8785c", "wind_speed_mps
 FETCH_M = 10_000.0
 #: The Beaufort force (WMO) of each ``gust_level`` rung; its 10 m wind is the middle of the
 #: force's range (:func:`wig_gym.physics.marine.beaufort_wind`).
-#: "strong", "near_gale" and "gale" (Beaufort 6-8, wig-gym 0.3) extend it to where the
-#: parity-tuned baselines start to end episodes early (docs/conditions.md); they exist
+#: "strong", "near_gale", "gale" and "strong_gale" (Beaufort 6-9, wig-gym 0.3) extend it
+#: to where the parity-tuned baselines end episodes early (docs/conditions.md); they exist
 #: for the marine model only (MIL-F-8785C names four levels).
 LADDER: dict[str, int] = {"none": 0, "light": 3, "moderate": 4, "severe": 5, "strong": 6,
-                          "near_gale": 7, "gale": 8}
+                          "near_gale": 7, "gale": 8, "strong_gale": 9}
 #: The rungs' names in order (the ``gust_level`` values).
 RUNGS: tuple[str, ...] = tuple(LADDER)
 #: The levels MIL-F-8785C's turbulence model has (``turbulence_model="mil-f-8785c"``).

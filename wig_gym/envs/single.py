@@ -195,6 +195,16 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
       and marine turbulence (the defaults change with it: the default rungs stay
       moderate / light / none, now with their wind and sea). Results and shipped
       policies were redone for 0.2.0 (``docs/results.md``).
+    * v0 (wig-gym 0.3.0): rewards rank tracking, safety margin, thrust and a
+      non-saturating speed cost, the flare charges hard captures; success is 95 % of the
+      final window in band (``band_share``); ``info["cost"]`` and ``info["end_cause"]``;
+      new info ``window_in_band_s`` / ``settle_in_band_s`` (``in_band_s``, ``left_band``
+      and ``missed_settle`` are gone); the ladder gains the rungs ``strong`` ...
+      ``strong_gale`` and the default rungs change (Height ``gale``, Flare ``severe``,
+      chosen on tuning seeds; ThrustAltitude stays ``none``); the opt-in
+      ``pitch_damper_s`` (ThrustAltitude) and ``randomize``; each episode's sea comes from
+      its own seeded generator. Results, tuned gains and shipped policies were redone for
+      0.3.0.
 
     ## Reset options
 

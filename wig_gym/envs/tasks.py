@@ -524,7 +524,7 @@ class HeightTask(Task):
     h_max_c = 4.0
     # Chosen on tuning seeds by tools/choose_defaults.py (the mildest rung where the best
     # parity-tuned baseline succeeds in 20-90 % with few early ends; docs/results.md).
-    default_gust_level = "near_gale"
+    default_gust_level = "gale"
     #: Height error (chords) at which the tracking reward has fallen to 1/2.
     HEIGHT_SCALE_C = 0.1
 
