@@ -305,7 +305,7 @@ def test_flare_hard_capture_costs_once():
     """A capture at a sink rate beyond the limit costs 25 per limit of excess (at most 4
     limits), on the capture step only."""
     env = make("WIGFlare-v0")
-    _, info = env.reset(seed=0, options={"target_height_c": 0.3,
+    env.reset(seed=0, options={"target_height_c": 0.3,
                                          "initial_state": (1.05, -0.06, 0.0, 0.0, 0.42 / 30.0,
                                                            0.0),
                                          "initial_control": (0.3, 0.0)})

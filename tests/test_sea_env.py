@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from gymnasium.utils import seeding
 
-import wig_gym
+import wig_gym  # noqa: F401  (registers the envs)
 from wig_gym.envs import constants as C
 from wig_gym.envs.conditions import LEGACY_0_1
 from wig_gym.envs.vector import WIGHeightVectorEnv

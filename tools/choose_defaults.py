@@ -5,8 +5,9 @@ mildest rung of the ladder (:data:`wig_gym.envs.conditions.RUNGS`) at which the 
 parity-tuned classical baseline - best by mean return, the task's own objective -
 succeeds in 20-90 % of episodes with an early-end rate whose 95 % Wilson upper bound is at
 most 8 %; where no rung meets both limits, the mildest rung at which its success is at
-most 90 % (the early-end limit then missed, and said so in docs/results.md). ``run`` flies every classical baseline (gains of ``agents/pid_gains.json``) on
-every rung and writes the raw per-episode results to ``results/defaults/episodes.csv.gz``
+most 90 % (the early-end limit then missed, and said so in docs/results.md). ``run``
+flies every classical baseline (gains of ``agents/pid_gains.json``) on every rung and
+writes the raw per-episode results to ``results/defaults/episodes.csv.gz``
 and ``results/defaults/meta.json`` (command, seeds, version, revision, wall time);
 ``show`` prints the table and the choice from those files; ``tests/test_task_defaults.py``
 checks that each task's ``default_gust_level`` is the rung the committed files choose.
