@@ -630,14 +630,16 @@ def _cell_text(v: Any) -> str:
     if isinstance(v, (int, np.integer)):
         return str(int(v))
     if isinstance(v, (float, np.floating)):
-        return repr(float(v))  # the shortest string that reads back to the same float
+        # Ten significant digits: the report needs far fewer, and ``check`` compares the
+        # regenerated episodes' cells in this same form (half the file of repr's 17).
+        return f"{float(v):.10g}"
     return str(v)
 
 
 def format_rows(rows: Iterable[dict[str, Any]], columns: Sequence[str] | None = None
                 ) -> list[list[str]]:
-    """The raw rows as the file's cells (floats as ``repr``, exact; bools 0/1; None
-    empty), in ``columns`` order (default :func:`raw_columns`)."""
+    """The raw rows as the file's cells (floats to ten significant digits; bools 0/1;
+    None empty), in ``columns`` order (default :func:`raw_columns`)."""
     cols = list(raw_columns() if columns is None else columns)
     return [[_cell_text(r.get(c)) for c in cols] for r in rows]
 

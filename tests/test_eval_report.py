@@ -109,10 +109,11 @@ def test_the_raw_file_round_trips_exactly(tiny_raw, tmp_path):
     # Same rows, same bytes (the gzip header carries no time).
     assert (tiny_raw / EPISODES_FILE).read_bytes() == \
         (tmp_path / "again" / EPISODES_FILE).read_bytes()
+    # Floats are stored to ten significant digits, and read back to those digits.
     x = {**rows[0], "returns": 0.1 + 0.2, "rms_height_error_m": 1 / 3}
     write_raw([x], tmp_path / "float", meta)
     back = read_raw(tmp_path / "float")[0][0]
-    assert back["returns"] == 0.1 + 0.2 and back["rms_height_error_m"] == 1 / 3
+    assert back["returns"] == 0.3 and back["rms_height_error_m"] == 0.3333333333
 
 
 def test_the_report_numbers_on_the_tiny_file(tiny_raw):
@@ -189,11 +190,14 @@ def test_report_command_line(tiny_raw, tmp_path, capsys):
 
 # ----------------------------------------------------------------- rows and rollouts
 def test_the_rows_of_a_task():
+    from wig_gym.envs.conditions import RUNGS
+
     rows = task_rows("WIGHeight-v0")
     default = default_level("WIGHeight-v0")
-    assert [r.label for r in rows[:4]] == ["none", "light", "moderate", "severe"]
-    assert [r.default for r in rows[:4]] == [lv == default for lv in
-                                              ("none", "light", "moderate", "severe")]
+    k = len(RUNGS)
+    assert [r.label for r in rows[:k]] == list(RUNGS)
+    assert [r.default for r in rows[:k]] == [lv == default for lv in RUNGS]
+    rows = rows[:4] + rows[k:]  # the stress rows follow the rungs
     assert [r.label for r in rows[4:]] == ["mu +10%", "mu -10%", "iy_over_c +10%",
                                            "iy_over_c -10%", "cm_alpha_scale +10%",
                                            "cm_alpha_scale -10%", "gust"]
@@ -251,7 +255,7 @@ def test_check_reproduces_the_classical_rows_and_catches_a_change(tmp_path):
     assert report.check(tmp_path) == []
     assert report.main(["check", str(tmp_path), "--no-progress"]) == 0
     assert rows[1]["controller"] == "open_loop" and rows[1]["episode"] == 1
-    rows[1]["returns"] = np.nextafter(rows[1]["returns"], np.inf)  # one ulp
+    rows[1]["returns"] = rows[1]["returns"] * (1 + 1e-9)  # the file keeps ten digits
     write_raw(rows, tmp_path, make_meta([env], 3, jobs, 0.0, "test"))
     problems = report.check(tmp_path)
     assert len(problems) == 1 and "open_loop none" in problems[0]

@@ -174,7 +174,7 @@ def test_a_hand_made_time_limit_that_differs_is_rejected():
 
 def test_vector_env_maps_max_episode_steps():
     venv = gym.make_vec("WIGHeight-v0", num_envs=2, vectorization_mode="vector_entry_point",
-                        max_episode_steps=50)
+                        max_episode_steps=50, gust_level="none")
     assert venv.unwrapped.setup.episode_steps == 50
     venv.reset(seed=0)
     for _ in range(49):

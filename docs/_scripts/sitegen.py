@@ -359,7 +359,7 @@ def results_summary(env_id: str) -> str:
                 cells.append(fmt.format(m[key]))
         body.append([r.controller, *cells])
     return ("Every controller on the fixed test set at the default gust level "
-            f"(`{level}`), from [the results](../results.md) (50 seeded episodes per row; "
+            f"(`{level}`), from [the results](../results.md) (300 seeded episodes per row; "
             "the columns are defined in the [glossary](../glossary.md)):\n\n"
             + table(["controller", *(h for _, h, _ in COLUMNS)], body))
 

@@ -359,7 +359,8 @@ class WIGHeightEnv(WIGEnv):
     The note's "transition height regime" ``0.5 < h/c < 2`` is where the P-branch
     (phugoid) of the WIG is unstable and no stable trimmed flight exists with fixed
     controls (Staufenbiel 1978, Fig. 1 and Fig. 2a). The agent holds a commanded height
-    there with elevator and throttle against Dryden turbulence (default moderate).
+    there with elevator and throttle in wind, waves and marine turbulence (default rung
+    ``gale``, chosen on tuning seeds).
 
     ## Action Space
 
@@ -374,10 +375,11 @@ class WIGHeightEnv(WIGEnv):
 
     ## Rewards
 
-    ``r = 1/(1 + (e/0.1)^2) - 0.1 min((dV/0.05)^2, 1) - 0.05 (da_thr^2 + da_elev^2)/8``
-    with ``e`` the height error in chords, ``dV = (V - V_ref)/V_ref`` and ``da`` the
-    change of the (saturated) action since the last step; so ``r`` is in
-    ``[-0.15, 1]``, positive when holding the target, and ``-1`` on termination.
+    ``r = 1/(1 + (e/0.1)^2) - P`` with ``e`` the height error in chords and the shared
+    penalties ``P = 0.5 min(max(1 - low/0.2, 0), 1) + 0.1 thr + 0.05 (dV/0.1)^2 +
+    0.05 (da_thr^2 + da_elev^2)/8`` (safety margin on the clearance ``low`` in chords,
+    thrust, a non-saturating cost of the airspeed error ``dV = (V_air - V_ref)/V_ref``,
+    the action change); ``-1`` on termination (docs/envs.md, "Rewards").
 
     ## Starting State
 
@@ -388,15 +390,16 @@ class WIGHeightEnv(WIGEnv):
     ## Episode End
 
     See :class:`WIGEnv`; height envelope ``h/c <= 4``. ``info["success"]`` is true on the
-    last step if the episode reached the time limit and the height error stayed within
-    ``band_c`` (0.1 chords) for the final ``hold_s`` (20 s, capped at the episode length);
-    ``info["in_band_s"]`` is the current time in the band.
+    last step if the episode reached the time limit without an early end and the height
+    error was within ``band_c`` (0.1 chords) for at least ``band_share`` (0.95) of the
+    final ``hold_s`` (20 s, capped at the episode length); ``info["window_in_band_s"]``
+    is the time in the band within that window so far.
 
     ## Arguments
 
-    Common ones (see :class:`WIGEnv`, default ``gust_level="moderate"``), plus
+    Common ones (see :class:`WIGEnv`, default ``gust_level="gale"``), plus
     ``target_range_c`` (pair within [0.1, 3]), ``initial_offset_c`` ([0, 0.5]),
-    ``band_c`` ([0.005, 1]), ``hold_s`` ([0, 1e5] s).
+    ``band_c`` ([0.005, 1]), ``hold_s`` ([0, 1e5] s), ``band_share`` ([0, 1]).
     """
 
     task_class = HeightTask
@@ -419,8 +422,10 @@ class WIGFlareEnv(WIGEnv):
     ## Rewards
 
     ``r = 1/(1 + |e|/0.2) - 0.3 [e < 0.5] min(max(sink - s_max, 0)/s_max, 1)
-    - 0.05 (da_thr^2 + da_elev^2)/8`` with ``e`` the height error (chords), ``sink``
-    the sink rate (m/s) and ``s_max = max_capture_sink_mps``; ``-1`` on termination.
+    - 25 hard - P`` with ``e`` the height error (chords), ``sink`` the sink rate (m/s),
+    ``s_max = max_capture_sink_mps``, ``hard = min(max(sink - s_max, 0)/s_max, 4)`` on
+    the capture step only (0 on the others) and ``P`` the shared penalties of
+    :class:`WIGHeightEnv`; ``-1`` on termination.
 
     ## Starting State
 
@@ -431,17 +436,18 @@ class WIGFlareEnv(WIGEnv):
     ## Episode End
 
     See :class:`WIGEnv`; height envelope ``h/c <= 7``. *Capture* is the first step with
-    ``|e| <= band_c`` (0.1 chords); ``info["captured"]``, ``info["capture_sink_mps"]``
-    (sink rate then) and ``info["left_band"]`` (left the band after capture) track it.
-    ``info["success"]`` is true on the last step if the episode reached the time limit,
-    the capture sink rate was at most ``max_capture_sink_mps`` (0.5 m/s) and the craft
-    never left the band after capture.
+    ``|e| <= band_c`` (0.1 chords); ``info["captured"]`` and ``info["capture_sink_mps"]``
+    (sink rate then) track it. ``info["success"]`` is true on the last step if the
+    episode reached the time limit without an early end, the capture sink rate was at
+    most ``max_capture_sink_mps`` (0.5 m/s) and at least ``band_share`` (0.95) of the
+    final ``hold_s`` (20 s) lay in the band (``info["window_in_band_s"]``).
 
     ## Arguments
 
-    Common ones (default ``gust_level="light"``), plus ``start_height_range_c``
+    Common ones (default ``gust_level="severe"``), plus ``start_height_range_c``
     (within [1, 6]), ``target_range_c`` (within [0.1, 1]), ``descent_deg_range``
-    (within [0, 10]), ``band_c`` ([0.02, 0.5]), ``max_capture_sink_mps`` ([0.01, 10]).
+    (within [0, 10]), ``band_c`` ([0.02, 0.5]), ``max_capture_sink_mps`` ([0.01, 10]),
+    ``hold_s`` ([0, 1e5] s), ``band_share`` ([0, 1]).
     """
 
     task_class = FlareTask
@@ -465,7 +471,9 @@ class WIGThrustAltitudeEnv(WIGEnv):
 
     ## Rewards
 
-    ``r = 1/(1 + (e/0.05)^2) - 0.05 da_thr^2/4``; ``-1`` on termination.
+    ``r = 1/(1 + (e/0.05)^2) - P``, ``P`` the shared penalties of :class:`WIGHeightEnv`
+    without the speed cost and with ``0.05 da_thr^2/4`` for the action change; ``-1`` on
+    termination.
 
     ## Starting State
 
@@ -476,16 +484,19 @@ class WIGThrustAltitudeEnv(WIGEnv):
     ## Episode End
 
     See :class:`WIGEnv`; height envelope ``h/c <= 2``. ``info["success"]`` is true on
-    the last step if the episode reached the time limit and the height error was within
-    ``band_c`` (0.05 chords) during the last ``settle_window_s`` (5 s) of every segment
-    (``info["missed_settle"]`` turns true at the first miss).
+    the last step if the episode reached the time limit without an early end and the
+    height error was within ``band_c`` (0.05 chords) for at least ``band_share`` (0.95)
+    of the settle windows, the last ``settle_window_s`` (5 s) of every segment
+    (``info["settle_in_band_s"]``).
 
     ## Arguments
 
     Common ones (default ``gust_level="none"``: throttle alone cannot reject the
     turbulence's headwind gusts), plus ``target_range_c`` (within [0.05, 1]),
     ``step_range_c`` (within [0, 0.95]), ``segment_s`` ([0.1, 1e5]), ``band_c``
-    ([0.005, 0.5]), ``settle_window_s`` ([0, segment_s]).
+    ([0.005, 0.5]), ``settle_window_s`` ([0, segment_s]), ``band_share`` ([0, 1]) and
+    ``pitch_damper_s`` ([0, 5] s; 0, the default, keeps the elevator fixed as in Fig. 3b;
+    otherwise the elevator follows ``de_trim + pitch_damper_s * q``, a pitch damper).
     """
 
     task_class = ThrustAltitudeTask

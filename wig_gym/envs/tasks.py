@@ -427,6 +427,7 @@ class Task:
             h0 = check_number("options['initial_height_c']", opts["initial_height_c"], 0.02,
                               self.h_max_c)
         level = check_level("options['gust_level']", opts.get("gust_level", default_level))
+        # Checked now (a bad gust is an error whatever else is wrong), placed below.
         gust = parse_gust(opts["gust"], ph.v_ref * ph.v_n) if "gust" in opts else None
         given = {k: opts[k] for k in CONDITION_KEYS if k in opts}
         cond = episode_conditions(level, {**(condition_kwargs or {}), **given}, "options: ")
@@ -449,6 +450,11 @@ class Task:
                 raise ValueError(f"{who}: the trim at h/c = {h0:g} puts the craft on the "
                                  f"surface (check nose_ahead_of_cg_over_c and "
                                  f"cg_to_trailing_edge_over_c)")
+        if gust is not None and "start_x_m" not in opts["gust"]:
+            # start_s: where the craft is after start_s at its starting speed over the water
+            # (in a headwind far less than v_ref; wig-gym <= 0.2 used v_ref, so in a gale a
+            # gust "at 30 s" was met after the episode's end).
+            gust = parse_gust(opts["gust"], state[0] * ph.v_n)
         return Episode(state=state, control=control, targets_c=targets, gust_level=level,
                        gust=gust, conditions=cond)
 

@@ -56,7 +56,12 @@ def episode_steps_for(max_episode_steps: Any, episode_steps: Any, explicit: bool
 def enclosing_time_limit(env: Any) -> int | None:
     """The limit of the innermost :class:`~gymnasium.wrappers.TimeLimit` around ``env``
     that is calling into it now (found among the calling frames), else None."""
-    f = sys._getframe(1)
+    w = _enclosing_wrapper(env)
+    return None if w is None else int(w._max_episode_steps)
+
+
+def _enclosing_wrapper(env: Any) -> Any:
+    f = sys._getframe(2)
     for _ in range(_FRAMES):
         f = f.f_back
         if f is None:
@@ -65,7 +70,7 @@ def enclosing_time_limit(env: Any) -> int | None:
             continue
         obj = f.f_locals.get("self")
         if isinstance(obj, TimeLimit) and obj.unwrapped is env:
-            return int(obj._max_episode_steps)
+            return obj
     return None
 
 
@@ -73,7 +78,8 @@ def apply_enclosing_time_limit(env: Any) -> None:
     """Called by the single env's ``reset()``: if a ``TimeLimit`` of ``N != episode_steps``
     steps wraps ``env``, rebuild ``env`` in place with ``episode_steps=N`` (see the module
     docstring), or raise ``ValueError``."""
-    limit = enclosing_time_limit(env)
+    wrapper = _enclosing_wrapper(env)
+    limit = None if wrapper is None else int(wrapper._max_episode_steps)
     steps = env.setup.episode_steps
     if limit is None or limit == steps:
         return
@@ -89,3 +95,10 @@ def apply_enclosing_time_limit(env: Any) -> None:
                                                 "episode_steps" in kwargs)
     type(env).__init__(env, **kwargs)
     spec.kwargs = kwargs
+    # Gymnasium's wrappers cache their spec at its first read (a controller built before
+    # the first reset reads it): drop the cached copies so that they show the new kwargs.
+    w = wrapper
+    while w is not None and w is not env:
+        if "_cached_spec" in vars(w):
+            w._cached_spec = None
+        w = getattr(w, "env", None)
