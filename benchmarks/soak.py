@@ -83,8 +83,9 @@ def soak(steps: int = 1_000_000, seed: int = 0) -> dict[str, Any]:
                 if not (obs.dtype == np.float32 and np.isfinite(obs).all()
                         and space.contains(obs)):
                     raise AssertionError(f"{env_id} step {i}: bad observation {obs!r}")
+                lo, hi = env.unwrapped.task.reward_bounds()
                 if not (isinstance(reward, float) and math.isfinite(reward)
-                        and -1.0 <= reward <= 1.0):
+                        and lo <= reward <= hi):
                     raise AssertionError(f"{env_id} step {i}: bad reward {reward!r}")
                 if not (isinstance(term, bool) and isinstance(trunc, bool)):
                     raise AssertionError(f"{env_id} step {i}: flags not bool")

@@ -126,7 +126,8 @@ def _check_rollout(env, actions) -> None:
     for a in actions:
         obs, r, term, trunc, info = env.step(a)
         assert obs.dtype == np.float32 and np.isfinite(obs).all() and space.contains(obs)
-        assert math.isfinite(r) and -1.0 <= r <= 1.0
+        lo, hi = env.unwrapped.task.reward_bounds()
+        assert math.isfinite(r) and lo <= r <= hi
         assert all(math.isfinite(v) for v in info.values() if isinstance(v, float))
         if term or trunc:
             env.reset()

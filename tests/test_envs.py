@@ -721,3 +721,13 @@ def test_thrust_altitude_pitch_damper_checks_its_gain():
         make("WIGThrustAltitude-v0", pitch_damper_s=-0.1)
     with pytest.raises(ValueError, match="pitch_damper_s"):
         make("WIGThrustAltitude-v0", pitch_damper_s=float("nan"))
+
+
+def test_reward_bounds_follow_from_the_weights():
+    """Height: 0.5 margin + 0.1 thrust + 0.05 (0.5/0.1)^2 speed + 0.05 action = 1.9;
+    the flare adds its sink (0.3) and hard-capture (25 x 4) penalties; ThrustAltitude has
+    no speed cost."""
+    assert make("WIGHeight-v0").unwrapped.task.reward_bounds() == pytest.approx((-1.9, 1.0))
+    assert make("WIGFlare-v0").unwrapped.task.reward_bounds() == pytest.approx((-102.2, 1.0))
+    assert make("WIGThrustAltitude-v0").unwrapped.task.reward_bounds() == pytest.approx(
+        (-1.0, 1.0))

@@ -281,7 +281,8 @@ def test_marine_gusts_unchanged_while_both_crafts_are_at_the_same_grid_height():
     # same until the two crafts' heights first fall on two sides of a switch height.
     compared = split = 0
     for seed in range(8):
-        g, g0, h, h0 = gust_sequences("WIGHeight-v0", ALL, seed)
+        # moderate: the rung this was measured at (the default rung changes with releases)
+        g, g0, h, h0 = gust_sequences("WIGHeight-v0", ALL, seed, gust_level="moderate")
         for k in range(len(g)):
             if (np.searchsorted(MARINE_SWITCH_C, h[k], side="right")
                     != np.searchsorted(MARINE_SWITCH_C, h0[k], side="right")):

@@ -494,6 +494,20 @@ class Task:
         return (self.W_MARGIN * m + self.W_THRUST * thr + self.W_SPEED * (y * y)
                 + self.W_ACTION * da2)
 
+    #: The task's own penalties' largest value per step (beyond :meth:`costs`).
+    EXTRA_PENALTY = 0.0
+
+    def reward_bounds(self) -> tuple[float, float]:
+        """``(lowest, highest)`` reward of any step: tracking in [0, 1] less every penalty
+        at its largest (a non-terminal step flies inside the envelope, so the airspeed
+        error is at most 0.5; the action change ``da2`` at most 1), or
+        :data:`~wig_gym.envs.constants.TERMINAL_REWARD`."""
+        lo, hi = C.SPEED_RANGE_OVER_VREF
+        ev = max(1.0 - lo, hi - 1.0) / self.SPEED_SCALE
+        worst = (self.W_MARGIN + self.W_THRUST + self.W_SPEED * ev * ev + self.W_ACTION
+                 + self.EXTRA_PENALTY)
+        return min(-worst, C.TERMINAL_REWARD), 1.0
+
     def reward(self, B: Backend, P: Any, M: Any, e: Any, ev: Any, vs: Any, da2: Any,
                thr: Any, low: Any) -> Any:
         """The reward of a non-terminal step (generic): height error ``e`` (chords),
@@ -623,6 +637,7 @@ class FlareTask(Task):
     #: (which the tracking term pays for) does not pay.
     W_HARD = 25.0
     HARD_CAP = 4.0
+    EXTRA_PENALTY = W_SINK + W_HARD * HARD_CAP
 
     def __init__(self, start_height_range_c: tuple[float, float] = (3.0, 5.0),
                  target_range_c: tuple[float, float] = (0.2, 0.4),
