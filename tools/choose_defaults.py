@@ -13,7 +13,7 @@ and ``results/defaults/meta.json`` (command, seeds, version, revision, wall time
 checks that each task's ``default_gust_level`` is the rung the committed files choose.
 
 Seeds: rung ``k``, episode ``i``: ``600_000 + 10_000 k + i``, in the tuning range
-(500,000-999,999), disjoint from the tuning episodes of ``agents/tune_pid.py``
+(500,000-999,999), disjoint from the tuning episodes of ``agents/tune.py``
 (500,000+, fewer than 1,000), the ladder report's (700,000+) and the report seeds of
 ``eval.py`` (1,000,000+).
 
