@@ -38,7 +38,6 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import gymnasium as gym  # noqa: E402
-from scipy.stats import binomtest  # noqa: E402
 
 import wig_gym  # noqa: E402
 from wig_gym.envs.conditions import RUNGS  # noqa: E402
@@ -108,8 +107,10 @@ def load() -> list[dict]:
 
 
 def wilson(k: int, n: int) -> tuple[float, float]:
-    ci = binomtest(k, n).proportion_ci(0.95, method="wilson")
-    return ci.low, ci.high
+    """The 95 % Wilson interval (the report's, :func:`agents.metrics.wilson_interval`)."""
+    from agents.metrics import wilson_interval
+
+    return wilson_interval(k, n)
 
 
 def summary(rows: list[dict]) -> dict[str, list[dict]]:
