@@ -91,12 +91,14 @@ class SeaState:
         return self.hs_m == 0.0 and self.swell_height_m == 0.0
 
     def values(self, rng: np.random.Generator, params: VehicleParams, stern_c: float,
-               bow_c: float, direction: int) -> np.ndarray:
-        """The per-env parameters of one episode's sea, drawn from ``rng``, in the order of
-        :func:`wig_gym.physics.surface.field_names`."""
+               bow_c: float, direction: int,
+               uniforms: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+        """The per-env parameters of one episode's sea, drawn from ``rng`` (or made from
+        the given ``uniforms``, :func:`wig_gym.physics.sea.sea_components`), in the order
+        of :func:`wig_gym.physics.surface.field_names`."""
         n = _surface.N_SEA - (1 if self.swell_height_m > 0.0 else 0)
         comps = _sea.sea_components(self.hs_m, self.tp_s if self.hs_m > 0.0 else 5.0, rng,
-                                    n=n, direction=direction)
+                                    n=n, direction=direction, uniforms=uniforms)
         if self.swell_height_m > 0.0:
             comps = _sea.concatenate(comps, _sea.swell_component(
                 self.swell_height_m, self.swell_period_s, math.pi, direction))

@@ -35,6 +35,7 @@ from wig_gym.physics.validate import check_number
 from wig_gym.physics.wind import WindProfile
 
 from . import constants as C
+from . import noise as _noise
 from . import transition
 from .conditions import CONDITION_KEYS, Conditions, episode_conditions
 from .state import CORRUPT, STATE_FIELDS, EnvParams, EnvState, Layout, param_fields
@@ -223,6 +224,8 @@ class Engine:
                                 else (num_envs, task.action_dim))
         self.o_list = [0.0] * len(C.OBS_NAMES)
         self._ep_cache: dict[Any, tuple[np.ndarray, np.ndarray]] = {}
+        #: Given turbulence rows still to be used, by env (-1: the one env): (rows, next).
+        self._injected: dict[int, tuple[np.ndarray, int]] = {}
         self._info_rows: np.ndarray | None = None
         self.build()
 
@@ -256,6 +259,7 @@ class Engine:
 
     def __setstate__(self, d: dict[str, Any]) -> None:
         self.__dict__.update(d)
+        self.__dict__.setdefault("_injected", {})  # pickles of wig-gym <= 0.3.0
         self.tables = get_model(self.params_obj).tables
 
     # -- parameters ----------------------------------------------------------------------
@@ -348,13 +352,32 @@ class Engine:
         generator (:func:`draw_factors`: ``rng`` is left as it was), and the episode is
         drawn from ``rng`` exactly as without them, trimmed for the randomised craft
         (a :class:`CraftEpisode`)."""
+        raw = None
+        if isinstance(options, Mapping) and "noise" in options:
+            raw = options["noise"]
+            options = {k: v for k, v in options.items() if k != "noise"}
+            # The start uniforms are checked first (they shape the episode drawn below).
+            start = None if not isinstance(raw, Mapping) or "start" not in raw else \
+                _noise.parse_noise({"start": raw["start"]}, self.task.n_uniform,
+                                   turbulence=True, sea=None).start
+        else:
+            start = None
         if self.randomize is None:
-            return self.task.sample(rng, self.setup, options, self.level,
-                                    self.condition_kwargs)
-        craft = self.craft(draw_factors(rng, self.randomize))
-        ep = self.task.sample(rng, craft.setup, options, self.level, self.condition_kwargs)
-        return CraftEpisode(**{f.name: getattr(ep, f.name) for f in dataclasses.fields(ep)},
-                            craft=craft)
+            ep = self.task.sample(rng, self.setup, options, self.level,
+                                  self.condition_kwargs, start)
+        else:
+            craft = self.craft(draw_factors(rng, self.randomize))
+            ep = self.task.sample(rng, craft.setup, options, self.level,
+                                  self.condition_kwargs, start)
+            ep = CraftEpisode(**{f.name: getattr(ep, f.name)
+                                 for f in dataclasses.fields(ep)}, craft=craft)
+        if raw is not None:
+            sea = ep.conditions.sea
+            noise = _noise.parse_noise(
+                raw, self.task.n_uniform, turbulence=ep.gust_level != "none",
+                sea=None if sea is None else _noise.sea_components(sea.swell_height_m > 0.0))
+            ep = dataclasses.replace(ep, noise=noise)
+        return ep
 
     def _episode_params(self, level: str, gust: GustEvent | None,
                         cond: Conditions | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -368,7 +391,8 @@ class Engine:
         return hit
 
     def _install_sea(self, cond: Conditions, rng: np.random.Generator, col: Any,
-                     params: VehicleParams | None = None) -> None:
+                     params: VehicleParams | None = None,
+                     uniforms: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         """The episode's sea, drawn from its own generator (``rng`` is left as it was:
         switching the sea on changes no other draw of the episode), in the units of
         ``params`` (default the env's vehicle; a randomised craft's own: the same waves in
@@ -378,6 +402,7 @@ class Engine:
         ``rng``'s bit generator jumped once (wig-gym 0.3; 0.2 drew from the jumped copy
         itself, so that without turbulence, where an episode advances ``rng`` by only its
         few uniforms, consecutive episodes of one env shared 30 of their 32 wave phases).
+        ``uniforms`` (``options["noise"]["sea"]``) replace that generator's draws.
         """
         idx = self._sea_idx
         if cond.sea is None:
@@ -388,7 +413,8 @@ class Engine:
         sea_rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(words.tolist())))
         ph = self.setup
         self.params.assign(idx, cond.sea.values(sea_rng, params or self.params_obj, ph.te_c,
-                                                ph.nose_c, cond.wave_direction), col)
+                                                ph.nose_c, cond.wave_direction,
+                                                uniforms=uniforms), col)
 
     @property
     def _sea_idx(self) -> np.ndarray:
@@ -403,6 +429,29 @@ class Engine:
         on = np.asarray(self.params.p[self.param_layout.index["sea_on"]])
         return bool(on.any() if col is None or on.size == 1 else on[col] > 0.5)
 
+    # -- injected noise (options["noise"]["turbulence"]) ------------------------------
+    def _set_injected(self, col: int | None, rows: np.ndarray | None) -> None:
+        """Env ``col``'s given turbulence rows for its new episode (None: none given)."""
+        key = -1 if col is None else col
+        if rows is None:
+            self._injected.pop(key, None)
+        else:
+            self._injected[key] = (rows, 0)
+
+    def _inject(self, col: int | None, noise: Any) -> None:
+        """Overwrite env ``col``'s just-drawn noise block with its next given rows, if
+        any are left (the generator has drawn the block as usual: the stream is kept)."""
+        key = -1 if col is None else col
+        hit = self._injected.get(key)
+        if hit is None:
+            return
+        rows, at = hit
+        _noise.inject_rows(noise, rows[at:at + _NB])
+        if at + _NB >= len(rows):
+            del self._injected[key]
+        else:
+            self._injected[key] = (rows, at + _NB)
+
     def install(self, ep: Episode, rng: np.random.Generator, col: int | None = None) -> None:
         """Start the episode ``ep`` (drawn by :meth:`Task.sample` from ``rng``) in the one
         env (``col=None``) or in env ``col`` of the batch; draws its first noise block."""
@@ -415,9 +464,14 @@ class Engine:
         if craft is not None:  # the randomised vehicle's rows over the nominal ones
             P.assign(*self._craft_rows(craft, ep.gust, ep.conditions), col)
             self._set_factors(craft.factors, col)
-        self._install_sea(ep.conditions, rng, col, None if craft is None else craft.params)
+        injected = None if ep.noise is None else ep.noise
+        self._install_sea(ep.conditions, rng, col, None if craft is None else craft.params,
+                          None if injected is None else injected.sea)
+        self._set_injected(col, None if injected is None else injected.turbulence)
         if isinstance(P.p, list):  # the pure-Python single env: lists
             noise[:] = rng.standard_normal(_NB * 4).tolist() if turb else [0.0] * len(noise)
+            if turb:
+                self._inject(col, noise)
             st.targets[:] = list(ep.targets_c)
             self.initial_py(P.p, st.s, st.noise, st.hist, st.targets, self.o_list, *ep.state,
                             *ep.control)
@@ -429,6 +483,7 @@ class Engine:
             st.targets[col] = ep.targets_c
         if turb:
             rng.standard_normal(out=noise)
+            self._inject(col, noise)
         else:
             noise[:] = 0.0
         self._initial(np.array([*ep.state, *ep.control]),
@@ -465,6 +520,9 @@ class Engine:
         task, ph, st = self.task, self.setup, self.state
         turb = self.level != "none"
         nu = task.n_uniform
+        if self._injected:
+            for i in ids.tolist():
+                self._injected.pop(i, None)
         rows = []
         for i in ids.tolist():
             rng = rngs[i]
@@ -500,6 +558,7 @@ class Engine:
                         st.noise[:] = rngs.standard_normal(_NB * 4).tolist()
                     else:
                         rngs.standard_normal(out=st.noise)
+                    self._inject(None, st.noise)
                 st.s[k] = 0.0
             return
         row = st.s[k]
@@ -512,6 +571,8 @@ class Engine:
             on = self.params.p[self.param_layout.index["turb_on"]] > 0.5
             for i in np.flatnonzero(full & on).tolist():  # (on broadcasts when shared)
                 rngs[i].standard_normal(out=st.noise[i])  # type: ignore[index]
+                if self._injected:
+                    self._inject(i, st.noise[i])
             row[full] = 0.0
 
     # -- stepping ------------------------------------------------------------------------

@@ -226,6 +226,9 @@ class Episode:
     gust_level: str
     gust: GustEvent | None
     conditions: Conditions = Conditions()  # noqa: RUF009 - frozen, so shared safely
+    #: The episode's random inputs given by ``options["noise"]`` (an
+    #: :class:`~wig_gym.envs.noise.EpisodeNoise`; None: all drawn from the generator).
+    noise: Any = None
 
     @property
     def wind(self) -> WindProfile | None:
@@ -235,7 +238,7 @@ class Episode:
 
 OPTION_KEYS: tuple[str, ...] = ("target_height_c", "target_heights_c", "initial_height_c",
                                 "initial_state", "initial_control", "gust_level", "gust",
-                                *CONDITION_KEYS)
+                                *CONDITION_KEYS, "noise")
 
 _GUST_KEYS = ("kind", "amplitude_mps", "half_width_m", "start_s", "start_x_m", "component")
 
@@ -396,24 +399,26 @@ class Task:
         uniforms ``u`` (floats, or arrays over envs: generic code)."""
         raise NotImplementedError
 
-    def draw(self, rng: np.random.Generator, ph: EnvSetup
-             ) -> tuple[float, tuple[float, ...], float]:
-        """Random ``(initial height, command schedule, initial flight-path angle)``.
+    def draw(self, rng: np.random.Generator, ph: EnvSetup,
+             start: Sequence[float] | None = None) -> tuple[float, tuple[float, ...], float]:
+        """Random ``(initial height, command schedule, initial flight-path angle)``, from
+        the uniforms ``start`` where given (``options["noise"]["start"]``).
 
         Always the same draws, so that option overrides keep the stream.
         """
-        return self.from_uniform(FLOAT, rng.random(self.n_uniform).tolist())
+        u = rng.random(self.n_uniform).tolist()
+        return self.from_uniform(FLOAT, u if start is None else list(start))
 
     def sample(self, rng: np.random.Generator, ph: EnvSetup, options: Mapping[str, Any] | None,
-               default_level: str, condition_kwargs: Mapping[str, Any] | None = None
-               ) -> Episode:
+               default_level: str, condition_kwargs: Mapping[str, Any] | None = None,
+               start: Sequence[float] | None = None) -> Episode:
         """Initial condition of an episode, with ``options`` overriding the random draws.
 
         The random numbers are drawn in the same order whatever the options, so that an
         override changes only what it names.
         """
         opts = _check_options(options)
-        h0, targets, gamma = self.draw(rng, ph)
+        h0, targets, gamma = self.draw(rng, ph, start)
         if "target_heights_c" in opts:
             targets = parse_target_heights(opts["target_heights_c"], self.n_segments,
                                            self.h_max_c)

@@ -33,6 +33,7 @@ from wig_gym.physics.validate import check_int
 
 from . import constants as C
 from .engine import Engine, env_signature, make_engine
+from .noise import NOISE_KEYS
 from .tasks import FlareTask, HeightTask, Task, ThrustAltitudeTask
 from .time_limit import episode_steps_for
 
@@ -178,6 +179,7 @@ class WIGVectorEnv(VectorEnv):
         # A reset that raises changes nothing: new generators go in a copy of the list, the
         # episodes are drawn and checked before anything is installed, and on an error
         # the generators' states are restored.
+        per_env = _split_noise(opts.pop("noise"), n) if "noise" in opts else None
         eng = self.engine
         rngs = list(self._rngs)
         for i in ids.tolist():
@@ -186,8 +188,9 @@ class WIGVectorEnv(VectorEnv):
         saved = {i: rngs[i].bit_generator.state for i in ids.tolist()}
         try:
             # (Randomised crafts are drawn and checked first too: each env's differs.)
-            eps = ([eng.sample(rngs[i], opts) for i in ids.tolist()]
-                   if opts or eng.randomize is not None else None)
+            eps = ([eng.sample(rngs[i], opts if per_env is None else
+                               {**opts, "noise": per_env[i]}) for i in ids.tolist()]
+                   if opts or per_env is not None or eng.randomize is not None else None)
         except Exception:
             for i, st in saved.items():
                 rngs[i].bit_generator.state = st
@@ -322,3 +325,25 @@ VECTOR_ENV_CLASSES: dict[str, type[WIGVectorEnv]] = {
     cls.task_class.env_id: cls
     for cls in (WIGHeightVectorEnv, WIGFlareVectorEnv, WIGThrustAltitudeVectorEnv)
 }
+
+
+def _split_noise(value: object, n: int) -> list[dict[str, Any]]:
+    """``options["noise"]`` of the vector env (each array with a leading axis of ``n``
+    envs) as one dict per env (each then checked as the single env checks it)."""
+    where = "options['noise']"
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{where} must be a dict with keys among {NOISE_KEYS}, got "
+                         f"{type(value).__name__}")
+    out: list[dict[str, Any]] = [{} for _ in range(n)]
+    for k, v in value.items():
+        try:
+            a = np.asarray(v)
+        except (TypeError, ValueError):
+            a = np.zeros(0)
+        if a.ndim < 1 or a.shape[0] != n or a.dtype == object:
+            raise ValueError(f"{where}[{k!r}] must be an array with a leading axis of "
+                             f"num_envs = {n}, got shape {a.shape}")
+        for i in range(n):
+            out[i][k] = a[i]
+    return out
+

@@ -451,7 +451,8 @@ def sea_components(hs_m: object, tp_s: object, rng: np.random.Generator,
                    sigma_a: object = 0.07, sigma_b: object = 0.09, direction: object = +1,
                    f_range_hz: tuple[float, float] | None = None,
                    bins: str = "equal-energy",
-                   swell: SeaComponents | None = None) -> SeaComponents:
+                   swell: SeaComponents | None = None,
+                   uniforms: tuple[object, object] | None = None) -> SeaComponents:
     """A random long-crested sea of significant wave height ``hs_m`` and peak period
     ``tp_s`` as ``n`` components (plus ``swell``, appended, if given).
 
@@ -472,13 +473,15 @@ def sea_components(hs_m: object, tp_s: object, rng: np.random.Generator,
 
     ``rng`` is used the same way whatever the sea state (``2 n`` uniforms: first the
     jitters, then the phases), so ``hs_m = 0`` gives the same frequencies and phases
-    with zero amplitudes. Validation (``ValueError`` naming the argument): ``hs_m`` in
+    with zero amplitudes. ``uniforms = (jitter, phase / 2 pi)``, two arrays of ``n``
+    numbers in [0, 1), replace those draws (``rng`` is then not used; the env's
+    ``options["noise"]["sea"]``). Validation (``ValueError`` naming the argument): ``hs_m`` in
     [0, 20] m, ``tp_s`` in [0.5, 30] s, ``hs_m <= Lp / 7`` (``Lp = g tp^2 / (2 pi)``),
     ``n`` an integer in [1, 512], ``gamma`` in [1, 10], sigmas in [0.01, 0.5],
     ``direction`` +1 or -1, ``f_range_hz`` a pair ``0.001 <= low < high <= 100`` Hz
     holding energy."""
     hs, tp = _check_sea_state(hs_m, tp_s)
-    if not isinstance(rng, np.random.Generator):
+    if uniforms is None and not isinstance(rng, np.random.Generator):
         raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
     n = check_int("n", n, 1, N_MAX)
     check_choice("spectrum", spectrum, SPECTRA)
@@ -507,8 +510,16 @@ def sea_components(hs_m: object, tp_s: object, rng: np.random.Generator,
     xe[0], xe[-1], ue[0], ue[-1] = x_lo, x_hi, u_lo, u_hi
     du = np.maximum(np.diff(ue), 0.0)
 
-    jitter = rng.random(n)
-    phase = 2.0 * math.pi * rng.random(n)
+    if uniforms is None:
+        jitter = rng.random(n)
+        phase = 2.0 * math.pi * rng.random(n)
+    else:
+        jitter, phase = (np.asarray(u, dtype=float) for u in uniforms)
+        if jitter.shape != (n,) or phase.shape != (n,) or not (
+                np.all((jitter >= 0.0) & (jitter < 1.0))
+                and np.all((phase >= 0.0) & (phase < 1.0))):
+            raise ValueError(f"uniforms must be two arrays of n = {n} numbers in [0, 1)")
+        phase = 2.0 * math.pi * phase
     xi = _interp(ue[:-1] + jitter * du, cum, x)
     xi = np.where(du > 0.0, xi, xe[:-1] + jitter * np.diff(xe))
     xi = np.minimum(np.maximum(xi, xe[:-1]), xe[1:])
