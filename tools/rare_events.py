@@ -87,9 +87,10 @@ def run(args: argparse.Namespace) -> int:
     t1 = time.time()
     if args.runs:
         est = repeated_subset_simulation(prob, runs=args.runs, seed=args.seed, n=args.n,
-                                         p0=args.p0)
+                                         p0=args.p0, max_levels=args.max_levels)
         out["subset_simulation"] = {
-            "n": args.n, "p0": args.p0, "seed": args.seed, "runs": [
+            "n": args.n, "p0": args.p0, "seed": args.seed, "max_levels": args.max_levels,
+            "runs": [
                 {"p": r.p, "thresholds_m": list(r.thresholds),
                  "conditional": list(r.conditional), "acceptance": list(r.acceptance),
                  "episodes": r.episodes, "levels": r.levels} for r in est.runs],
@@ -130,6 +131,11 @@ def summarise(d: dict) -> dict:
         episodes = sum(r.episodes for r in runs)
         row["ss"] = (float(ps.mean()), max(float(ps.mean()) - h, 0.0),
                      float(ps.mean()) + h, k, episodes)
+        if not ps.any():
+            # No run saw a contact at its last level: below the estimator's resolution,
+            # p0^(m-1) / n at the deepest level reached.
+            m = max(r.levels for r in runs)
+            row["below"] = ss["p0"] ** (m - 1) / ss["n"]
         if ps.mean() > 0 and k >= 2:
             cov2 = ps.var(ddof=1) / ps.mean() ** 2 / k  # of the mean of the k runs
             p = float(ps.mean())
@@ -164,7 +170,8 @@ def report_text() -> str:
         bf = r.get("bf")
         lines.append(
             f"| {r['env_id']} | {r['gust_level']} | {r['controller']} | "
-            + (f"{ss[0]:.3g} [{ss[1]:.3g}, {ss[2]:.3g}] | {ss[3]}, {ss[4]:,} | "
+            + ((f"< {r['below']:.1g} (no contact seen) | {ss[3]}, {ss[4]:,} | " if "below" in r
+                else f"{ss[0]:.3g} [{ss[1]:.3g}, {ss[2]:.3g}] | {ss[3]}, {ss[4]:,} | ")
                if ss else "- | - | ")
             + (f"{bf[0]} / {bf[1]:,} = {bf[0] / bf[1]:.3g} [{bf[2]:.3g}, {bf[3]:.3g}] | "
                if bf else "- | ")
@@ -185,6 +192,8 @@ def main() -> int:
     r.add_argument("--n", type=int, default=1000, help="episodes per level")
     r.add_argument("--p0", type=float, default=0.1)
     r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--max-levels", type=int, default=10,
+                   help="levels at most (the resolution: about p0^(levels-1) / n)")
     rep = sub.add_parser("report")
     rep.add_argument("--out", type=pathlib.Path, default=DOC)
     sub.add_parser("check")
