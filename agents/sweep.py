@@ -355,6 +355,29 @@ def stratified_bootstrap_ci(scores: np.ndarray, statistic: Callable[[np.ndarray]
     return point, float(lo), float(hi)
 
 
+def probability_of_improvement(scores_x: np.ndarray, scores_y: np.ndarray) -> float:
+    """``P(X > Y)`` averaged over tasks (Agarwal et al. 2021, rliable's definition): for
+    each task (column) the share of (run of X, run of Y) pairs where X scores higher,
+    ties counting one half (the Mann-Whitney U statistic over ``n_x n_y``); 0.5 where the
+    two columns are identical. ``scores_*`` are (runs x tasks); 1-D is one task."""
+    x = np.asarray(scores_x, dtype=float)
+    y = np.asarray(scores_y, dtype=float)
+    x = x[:, None] if x.ndim == 1 else x
+    y = y[:, None] if y.ndim == 1 else y
+    if x.shape[1] != y.shape[1] or not len(x) or not len(y):
+        raise ValueError(f"scores_x and scores_y must be (runs x tasks) with the same tasks, "
+                         f"got {x.shape} and {y.shape}")
+    out = []
+    for t in range(x.shape[1]):
+        a, b = x[:, t], y[:, t]
+        if np.array_equal(a, b):
+            out.append(0.5)
+            continue
+        d = a[:, None] - b[None, :]
+        out.append(float(((d > 0).sum() + 0.5 * (d == 0).sum()) / d.size))
+    return float(np.mean(out))
+
+
 def performance_profile(scores: np.ndarray, taus: np.ndarray) -> np.ndarray:
     """Run-score distribution: the fraction of all runs (over tasks) scoring above tau."""
     x = np.asarray(scores, dtype=float).ravel()

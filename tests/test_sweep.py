@@ -1,7 +1,9 @@
 """Ray Tune sweeps (agents/sweep.py): IQM and stratified bootstrap by hand, and a tiny
 sweep end to end on local Ray followed by eval.py --sweep."""
 
+import importlib
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +14,7 @@ from agents.sweep import (
     iqm,
     load_sweep_config,
     performance_profile,
+    probability_of_improvement,
     run_config_for,
     stratified_bootstrap_ci,
     summarise,
@@ -54,10 +57,47 @@ def test_stratified_bootstrap_by_hand():
     assert a == stratified_bootstrap_ci(x, seed=3) and a[1] <= a[0] <= a[2]
 
 
-def test_matches_rliable_when_installed():
-    rly = pytest.importorskip("rliable.metrics")
-    x = np.random.default_rng(0).normal(size=(7, 3))
-    assert iqm(x) == pytest.approx(float(rly.aggregate_iqm(x)))
+def _rliable(module: str):
+    """rliable's ``module``: required in CI (the ``stats`` extra), else skipped."""
+    if os.environ.get("CI"):
+        return importlib.import_module(module)
+    return pytest.importorskip(module)
+
+
+def test_iqm_equals_rliables_to_1e_12():
+    metrics = _rliable("rliable.metrics")
+    rng = np.random.default_rng(0)
+    for shape in ((7, 3), (10, 1), (5, 4), (4, 2)):
+        x = rng.normal(size=shape) * 100.0
+        assert abs(iqm(x) - float(metrics.aggregate_iqm(x))) <= 1e-12 * max(1.0, abs(iqm(x)))
+
+
+def test_probability_of_improvement_equals_rliables():
+    metrics = _rliable("rliable.metrics")
+    rng = np.random.default_rng(1)
+    x, y = rng.normal(size=(10, 3)), rng.normal(0.3, 1.0, size=(5, 3))
+    y[0, 0] = x[0, 0]  # a tie
+    assert abs(probability_of_improvement(x, y)
+               - float(metrics.probability_of_improvement(x, y))) <= 1e-12
+    assert probability_of_improvement(x, x) == 0.5
+    # By hand: X = {1, 3}, Y = {2}: one of two pairs is higher.
+    assert probability_of_improvement(np.array([1.0, 3.0]), np.array([2.0])) == 0.5
+    assert probability_of_improvement(np.array([3.0]), np.array([2.0, 3.0])) == 0.75
+
+
+def test_stratified_bootstrap_ci_endpoints_agree_with_rliables_within_3_mc_errors():
+    library = _rliable("rliable.library")
+    metrics = _rliable("rliable.metrics")
+    x = np.random.default_rng(2).normal(size=(10, 3)) * 50.0
+    reps = 2000
+    # The Monte-Carlo error of each endpoint, from repeated bootstraps of ours.
+    ours = np.array([stratified_bootstrap_ci(x, iqm, reps=reps, seed=s)[1:] for s in range(12)])
+    se = ours.std(axis=0, ddof=1)
+    np.random.seed(0)  # rliable's bootstrap draws from numpy's global generator
+    _, cis = library.get_interval_estimates({"a": x}, metrics.aggregate_iqm, reps=reps)
+    theirs = cis["a"][:, 0]
+    # Two independent estimates of each endpoint: the difference's sd is sqrt(2) se.
+    assert np.all(np.abs(ours[0] - theirs) <= 3.0 * np.sqrt(2.0) * se), (ours[0], theirs, se)
 
 
 def test_performance_profile_and_summary_by_hand():

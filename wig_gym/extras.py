@@ -16,7 +16,7 @@ __all__ = ["EXTRA_OF", "exit_if_missing_extra", "have", "missing_extra_message"]
 EXTRA_OF: dict[str, str] = {
     "stable_baselines3": "train", "torch": "train", "tqdm": "train", "rich": "train",
     "tensorboard": "train", "yaml": "train", "ray": "sweep", "rl_zoo3": "zoo",
-    "pygame": "render",
+    "pygame": "render", "rliable": "stats",
 }
 
 

@@ -50,7 +50,7 @@ fi
 grep -q "'train' extra" "$WORK/err" || { cat "$WORK/err" >&2; fail "no message naming the extra"; }
 
 step "3. the other extras resolve"
-for extra in render zoo sweep dev docs; do
+for extra in render zoo sweep stats dev docs; do
   pins=()
   [ "$extra" = zoo ] && pins=(torch==2.13.0)  # rl_zoo3 pulls SB3 and torch
   "$WORK/base/bin/pip" install -q --dry-run --report "$WORK/$extra.json" "${pins[@]}" \
