@@ -113,7 +113,10 @@ nav:
       - Training: training.md
       - Evaluation: evaluation.md
       - Sweeps: sweeps.md
-  - Results: results.md
+  - Results:
+      - Results at the default rungs: results.md
+      - RL across training seeds: rl_benchmark.md
+      - Rare contact probabilities: rare_events.md
   - Benchmarks: benchmarks.md
   - Glossary: glossary.md
   - About this site: about-the-site.md

@@ -220,7 +220,9 @@ class WIGEnv(gym.Env[np.ndarray, np.ndarray]):
     ``{"kind": "1-cosine" | "triangular", "amplitude_mps": 3.0, "half_width_m": 15.0,
     "start_s": 5.0 | "start_x_m": ..., "component": "vertical" | "horizontal"}``.
     Random draws are made whatever the options, so an override changes only what it
-    names.
+    names. ``noise`` gives the episode's random inputs themselves (``{"start": ...,
+    "sea": ..., "turbulence": ...}``, :mod:`wig_gym.envs.noise`; with the numbers a seed
+    would draw, the seed's episode bit for bit; the hook of ``agents.rare_events``).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"],
