@@ -842,6 +842,10 @@ def make_controller(name: str, env: Any, design: VehicleParams | None = None,
     ``kwargs`` go to the constructor (e.g. ``gains``, ``speed_ratio``,
     ``design_conditions``); see :meth:`Controller.from_env` for what is read off the env.
     """
+    if name == "mpc":  # the MPC baseline (agents/mpc.py; imported here: it needs osqp)
+        from .mpc import MPC
+
+        return MPC.from_env(env, design=design, **kwargs)
     if name not in CONTROLLERS:
         raise ValueError(f"controller must be one of {sorted(CONTROLLERS)}, got {name!r}")
     return CONTROLLERS[name].from_env(env, design=design, **kwargs)
