@@ -49,7 +49,7 @@ def baselines(env_id: str) -> dict[str, float]:
     rung = meta["default_rungs"][env_id]
     out: dict[str, list[float]] = {}
     for r in rows:
-        if (r["env_id"] == env_id and r["kind"] == "rung" and r["gust_level"] == rung
+        if (r["env_id"] == env_id and r["kind"] == "rung" and r["row"] == rung
                 and r["controller_kind"] == "classical"):
             out.setdefault(r["controller"], []).append(float(r["returns"]))
     return {k: float(np.mean(v)) for k, v in out.items()}
