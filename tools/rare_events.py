@@ -140,12 +140,33 @@ def summarise(d: dict) -> dict:
             cov2 = ps.var(ddof=1) / ps.mean() ** 2 / k  # of the mean of the k runs
             p = float(ps.mean())
             row["ratio_here"] = (1 - p) / (p * cov2) / episodes
-            row["ratio_1e-4"] = predicted_cost_ratio(1e-4, runs, ss["n"], ss["p0"])
+            # The prediction extrapolates the variance per subset level: runs that stopped
+            # at level 0 (plain Monte Carlo, p >= p0) measured none.
+            if min(r.levels for r in runs) >= 2:
+                row["ratio_1e-4"] = predicted_cost_ratio(1e-4, runs, ss["n"], ss["p0"])
     return row
 
 
+def counted() -> dict[tuple[str, str, str], tuple[int, int]]:
+    """Contacts / episodes of each (task, rung, controller) on the 300 report seeds of
+    ``eval.py`` (the committed raw file ``results/eval``)."""
+    from agents.evaluation import read_raw
+
+    rows, _ = read_raw(ROOT / "results" / "eval")
+    out: dict[tuple[str, str, str], list[int]] = {}
+    for r in rows:
+        if r["kind"] == "rung" and r["row"] == r["gust_level"]:  # not the "+damper" rows
+            c = out.setdefault((r["env_id"], r["gust_level"], r["controller"]), [0, 0])
+            c[0] += int(bool(r["surface_contact"]))
+            c[1] += 1
+    return {k: (v[0], v[1]) for k, v in out.items()}
+
+
 def report_text() -> str:
+    from agents.metrics import wilson_interval
+
     rows = [summarise(json.loads(p.read_text())) for p in sorted(RAW.glob("*.json"))]
+    seen = counted()
     lines = [
         "# Rare contact probabilities",
         "",
@@ -159,24 +180,33 @@ def report_text() -> str:
         "contacts / episodes on seeds 3,000,000+, 95 % Wilson interval. *Cost ratio*: "
         "brute-force episodes for the same coefficient of variation over the episodes "
         "the subset simulation used, measured here and predicted at p = 1e-4 "
-        "(`predicted_cost_ratio`).",
+        "(`predicted_cost_ratio`; only from runs that went past level 0, where p < p0 = "
+        "0.1). Where p >= p0 a run is plain Monte Carlo with its first level's "
+        "episodes.",
         "",
-        "| task | rung | controller | subset simulation | runs, episodes | brute force "
-        "| cost ratio here | predicted at 1e-4 |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "*Counted*: contacts on the 300 report seeds of `eval.py` (results/eval), 95 % "
+        "Wilson interval.",
+        "",
+        "| task | rung | controller | counted (report seeds) | subset simulation "
+        "| runs, episodes | brute force | cost ratio here | predicted at 1e-4 |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         ss = r.get("ss")
         bf = r.get("bf")
+        c = seen.get((r["env_id"], r["gust_level"], r["controller"]))
+        cnt = "-" if c is None else (f"{c[0]} / {c[1]} [{wilson_interval(*c)[0]:.2g}, "
+                                     f"{wilson_interval(*c)[1]:.2g}]")
         lines.append(
-            f"| {r['env_id']} | {r['gust_level']} | {r['controller']} | "
-            + ((f"< {r['below']:.1g} (no contact seen) | {ss[3]}, {ss[4]:,} | " if "below" in r
+            f"| {r['env_id']} | {r['gust_level']} | {r['controller']} | {cnt} | "
+            + ((f"0 in every run (resolution {r['below']:.1g}) | {ss[3]}, {ss[4]:,} | "
+                if "below" in r
                 else f"{ss[0]:.3g} [{ss[1]:.3g}, {ss[2]:.3g}] | {ss[3]}, {ss[4]:,} | ")
                if ss else "- | - | ")
             + (f"{bf[0]} / {bf[1]:,} = {bf[0] / bf[1]:.3g} [{bf[2]:.3g}, {bf[3]:.3g}] | "
                if bf else "- | ")
-            + (f"{r['ratio_here']:.2g} | {r['ratio_1e-4']:.2g} |" if "ratio_here" in r
-               else "- | - |"))
+            + (f"{r['ratio_here']:.2g} | " if "ratio_here" in r else "- | ")
+            + (f"{r['ratio_1e-4']:.2g} |" if "ratio_1e-4" in r else "- |"))
     return "\n".join(lines) + "\n"
 
 
