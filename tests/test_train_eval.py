@@ -141,3 +141,27 @@ def test_results_record_the_package_version_and_the_env_kwargs(tmp_path):
     meta = json.loads((tmp_path / "results.json").read_text())
     assert meta["versions"]["wig-gym"] == wig_gym.__version__
     assert meta["env_kwargs"] == {"WIGHeight-v0": {}}
+
+
+@pytest.mark.parametrize("algo", ["sac", "td3"])
+def test_each_off_policy_algorithm_trains_and_is_scored_at_a_toy_budget(tmp_path, algo):
+    """The benchmark's pipeline at a toy budget: train.py's training, the best checkpoint,
+    and tools/ship_median_policy.py's scoring of the seeds (--dry-run: nothing shipped)."""
+    runs = tmp_path / "runs"
+    for seed in (0, 1):
+        cfg = RunConfig(env_id="WIGHeight-v0", algo=algo, seed=seed, timesteps=1200,
+                        out_dir=runs, checkpoint_freq=600, eval_freq=1100,
+                        n_eval_episodes=1, progress_bar=False, tensorboard=False)
+        final = train(cfg)
+        assert final.is_file() and (cfg.run_dir / "best" / "best_model.json").is_file()
+    r = subprocess.run([sys.executable, str(ROOT / "tools" / "ship_median_policy.py"),
+                        "--env", "WIGHeight-v0", "--runs", str(runs), "--algo", algo,
+                        "--n", "2", "--dry-run"], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stdout + r.stderr
+    import re
+
+    scores = {int(k): float(v) for k, v in re.findall(
+        rf"WIGHeight-v0_{algo}_seed(\d+): return (-?[\d.]+)", r.stdout)}
+    assert sorted(scores) == [0, 1]
+    # The lower median of two seeds is the lower-scoring one.
+    assert f"lower median: seed {min(scores, key=scores.get)}" in r.stdout
