@@ -171,6 +171,29 @@ def _floor(level: str, height_c: float) -> DesignTurbulence:
     return DesignTurbulence("marine", DESIGN_FLOOR_U10_MPS, level, height_c, floor=True)
 
 
+def design_conditions(spec: object = None) -> tuple[str, Conditions]:
+    """``(gust_level, Conditions)`` of a design-conditions ``spec`` in the forms
+    :func:`design_turbulence` takes (all but a :class:`DesignTurbulence`)."""
+    if spec is None:
+        spec = "moderate"
+    if isinstance(spec, str):
+        if spec not in LADDER:
+            raise ValueError(f"design conditions: a rung must be one of {list(LADDER)}, "
+                             f"got {spec!r}")
+        return spec, episode_conditions(spec, {})
+    if isinstance(spec, tuple) and len(spec) == 2 and isinstance(spec[1], Conditions):
+        return spec
+    if isinstance(spec, dict) or hasattr(spec, "items"):
+        values = dict(spec.items())  # type: ignore[attr-defined]
+        level = values.pop("gust_level", None) or "moderate"
+        if level not in LADDER:
+            raise ValueError(f"design conditions: gust_level must be one of {list(LADDER)}, "
+                             f"got {level!r}")
+        return level, episode_conditions(level, values, "design conditions: ")
+    raise ValueError("design conditions must be a DesignTurbulence, a rung name, a "
+                     f"mapping of env keywords or (level, Conditions), got {spec!r}")
+
+
 def design_turbulence(spec: object = None, height_c: float = DESIGN_HEIGHT_C
                       ) -> DesignTurbulence:
     """The :class:`DesignTurbulence` of ``spec``:
@@ -192,25 +215,7 @@ def design_turbulence(spec: object = None, height_c: float = DESIGN_HEIGHT_C
     """
     if isinstance(spec, DesignTurbulence):
         return spec
-    if spec is None:
-        spec = "moderate"
-    if isinstance(spec, str):
-        if spec not in LADDER:
-            raise ValueError(f"design conditions: a rung must be one of {list(LADDER)}, "
-                             f"got {spec!r}")
-        level, cond = spec, episode_conditions(spec, {})
-    elif isinstance(spec, tuple) and len(spec) == 2 and isinstance(spec[1], Conditions):
-        level, cond = spec
-    elif isinstance(spec, dict) or hasattr(spec, "items"):
-        values = dict(spec.items())  # type: ignore[attr-defined]
-        level = values.pop("gust_level", None) or "moderate"
-        if level not in LADDER:
-            raise ValueError(f"design conditions: gust_level must be one of {list(LADDER)}, "
-                             f"got {level!r}")
-        cond = episode_conditions(level, values, "design conditions: ")
-    else:
-        raise ValueError("design conditions must be a DesignTurbulence, a rung name, a "
-                         f"mapping of env keywords or (level, Conditions), got {spec!r}")
+    level, cond = design_conditions(spec)
     if level == "none":  # the envs draw no turbulence noise at this rung
         return _floor(level, height_c)
     if cond.turbulence_model == "mil-f-8785c":

@@ -72,7 +72,6 @@ import scipy.sparse as sp
 from scipy.linalg import solve_discrete_are
 
 from wig_gym.envs import constants as C
-from wig_gym.envs.conditions import LADDER, Conditions, episode_conditions
 from wig_gym.physics import X113, VehicleParams
 
 from .controllers import LQR, alpha_floor, alpha_limit
@@ -82,6 +81,7 @@ from .lqr_design import (
     WEIGHT_KEYS,
     DesignTurbulence,
     _plant,
+    design_conditions,
     estimator_model,
     lqr_weights,
 )
@@ -123,21 +123,7 @@ def design_sea_sigma_c(spec: object, params: VehicleParams = X113) -> float:
     nothing of the sea: 0)."""
     if isinstance(spec, DesignTurbulence):
         return 0.0
-    if spec is None:
-        spec = "moderate"
-    if isinstance(spec, str):
-        if spec not in LADDER:
-            raise ValueError(f"design_conditions: a rung must be one of {list(LADDER)}, "
-                             f"got {spec!r}")
-        cond = episode_conditions(spec, {})
-    elif isinstance(spec, tuple) and len(spec) == 2 and isinstance(spec[1], Conditions):
-        cond = spec[1]
-    elif isinstance(spec, Mapping):
-        values = dict(spec)
-        level = values.pop("gust_level", None) or "moderate"
-        cond = episode_conditions(level, values, "design conditions: ")
-    else:
-        raise ValueError(f"design_conditions not understood: {spec!r}")
+    _, cond = design_conditions(spec)
     if cond.sea is None:
         return 0.0
     return float(cond.sea.hs_m) / 4.0 / params.chord

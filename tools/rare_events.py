@@ -230,16 +230,10 @@ def main() -> int:
     args = ap.parse_args()
     if args.cmd == "run":
         return run(args)
-    text = report_text()
-    if args.cmd == "report":
-        args.out.write_text(text)
-        print(f"wrote {args.out}")
-        return 0
-    if not DOC.is_file() or DOC.read_text() != text:
-        print(f"{DOC.relative_to(ROOT)} differs from `python tools/rare_events.py report`")
-        return 1
-    print(f"{DOC.relative_to(ROOT)} is up to date")
-    return 0
+    from doc_check import report_or_check
+
+    return report_or_check(args.cmd, args.out if args.cmd == "report" else DOC,
+                           report_text(), ROOT, "python tools/rare_events.py report")
 
 
 if __name__ == "__main__":

@@ -125,20 +125,26 @@ def plot(rows: list[dict]) -> None:
     fig, axes = plt.subplots(1, len(ENV_IDS), figsize=(10, 2.8))
     for ax, env_id in zip(axes, ENV_IDS, strict=True):
         base = baselines(env_id)
-        lo = min(min(base.values()), *(r["min"] for r in rows if r["env_id"] == env_id))
-        hi = max(max(base.values()), *(r["max"] for r in rows if r["env_id"] == env_id))
-        taus = np.linspace(lo - 10.0, hi + 10.0, 200)
+        # The range of the seeds' scores and the best baseline's (the weak baselines
+        # would squeeze the profiles to a step; they are off the axis).
+        mine = [v for r in rows if r["env_id"] == env_id for v in (r["min"], r["max"])]
+        top = max(base.values())
+        lo, hi = min(*mine, top), max(*mine, top)
+        pad = 0.15 * (hi - lo) + 5.0
+        lo, hi = lo - pad, hi + pad
+        taus = np.linspace(lo, hi, 300)
         for r in rows:
             if r["env_id"] == env_id:
                 ax.step(taus, performance_profile(r["scores"], taus), where="post",
                         label=f"{r['algo']} ({r['seeds']} seeds)")
         for name, v in base.items():
-            if v >= lo - 10.0:
+            if lo <= v <= hi:
                 ax.axvline(v, color="0.6", lw=0.8, ls="--")
                 ax.text(v, 1.02, name, rotation=90, fontsize=6, va="bottom", ha="center")
         ax.set_title(env_id, fontsize=8, pad=28)
         ax.set_xlabel("tau (mean return)", fontsize=7)
         ax.tick_params(labelsize=6)
+        ax.set_xlim(lo, hi)
         ax.set_ylim(0, 1.05)
         ax.legend(fontsize=6, loc="lower left")
     axes[0].set_ylabel("share of seeds > tau", fontsize=7)
@@ -151,17 +157,13 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("cmd", choices=("report", "check"))
     args = ap.parse_args()
+    from doc_check import report_or_check
+
     text, rows = report_text()
     if args.cmd == "report":
-        DOC.write_text(text)
         plot(rows)
-        print(f"wrote {DOC.relative_to(ROOT)} and {FIG.relative_to(ROOT)}")
-        return 0
-    if not DOC.is_file() or DOC.read_text() != text:
-        print(f"{DOC.relative_to(ROOT)} differs from `python tools/rl_benchmark.py report`")
-        return 1
-    print(f"{DOC.relative_to(ROOT)} is up to date")
-    return 0
+        print(f"wrote {FIG.relative_to(ROOT)}")
+    return report_or_check(args.cmd, DOC, text, ROOT, "python tools/rl_benchmark.py report")
 
 
 if __name__ == "__main__":
