@@ -93,7 +93,7 @@ def test_stratified_bootstrap_ci_endpoints_agree_with_rliables_within_3_mc_error
     # The Monte-Carlo error of each endpoint, from repeated bootstraps of ours.
     ours = np.array([stratified_bootstrap_ci(x, iqm, reps=reps, seed=s)[1:] for s in range(12)])
     se = ours.std(axis=0, ddof=1)
-    np.random.seed(0)  # rliable's bootstrap draws from numpy's global generator
+    np.random.seed(0)  # noqa: NPY002 - rliable draws from numpy's global generator
     _, cis = library.get_interval_estimates({"a": x}, metrics.aggregate_iqm, reps=reps)
     theirs = cis["a"][:, 0]
     # Two independent estimates of each endpoint: the difference's sd is sqrt(2) se.
