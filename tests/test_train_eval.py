@@ -92,9 +92,10 @@ def test_eval_quick_end_to_end(tmp_path):
     with gzip.open(out / "episodes.csv.gz", "rt") as f:
         lines = f.read().splitlines()
     assert lines[0].startswith("env_id,controller,controller_kind,row,kind,gust_level")
-    # The default rung only: 4 + 4 + 2 classical controllers and 3 policies, plus
-    # WIGThrustAltitude-v0's 3 at that rung with the pitch damper; 2 episodes each.
-    assert len(lines) == 1 + 2 * meta["rows"] and meta["rows"] == 16
+    # The default rung only: 4 + 4 + 2 classical controllers and 4 policies (PPO for each
+    # task, SAC for WIGHeight-v0), plus WIGThrustAltitude-v0's 3 at that rung with the
+    # pitch damper; 2 episodes each.
+    assert len(lines) == 1 + 2 * meta["rows"] and meta["rows"] == 17
     assert len(list((out / "img" / "results").glob("*.png"))) == 3
     assert "WIGFlare-v0" in r.stdout and "| `pid` |" in r.stdout
     for column in ("success [95% CI]", "early ends [95% CI]", "CVaR10", "cost", "by cause"):
